@@ -1,0 +1,51 @@
+# chainedform: two commands on a fresh machine (Python 3.11, no venv yet).
+#   make demo   - reproduce the paper's example, write its figure, print the check
+#   make test   - ruff, mypy, pytest (with hypothesis), and every example, headless
+#   make bench  - the benchmark tables (long campaigns live here, not in the tests)
+
+PYTHON ?= $(shell command -v python3.11 || command -v python3)
+VENV   := .venv
+PY     := $(VENV)/bin/python
+export MPLBACKEND := Agg
+
+.PHONY: demo test lint typecheck pytest examples bench docs clean
+
+$(PY):
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+
+# Stamps re-run the install whenever pyproject.toml changes.
+$(VENV)/.installed: pyproject.toml | $(PY)
+	$(PY) -m pip install --quiet -e .
+	touch $@
+
+$(VENV)/.installed-dev: pyproject.toml | $(PY)
+	$(PY) -m pip install --quiet -e '.[dev]'
+	touch $@ $(VENV)/.installed
+
+demo: $(VENV)/.installed
+	$(VENV)/bin/chainedform reproduce --out paper_example.png
+
+test: $(VENV)/.installed-dev lint typecheck pytest examples
+
+lint: $(VENV)/.installed-dev
+	$(VENV)/bin/ruff check src tests examples benchmarks
+
+typecheck: $(VENV)/.installed-dev
+	$(VENV)/bin/mypy
+
+pytest: $(VENV)/.installed-dev
+	$(PY) -m pytest -q
+
+examples: $(VENV)/.installed-dev
+	@set -e; for f in examples/*.py; do echo "== $$f"; (cd examples && ../$(PY) $$(basename $$f)); done
+
+bench: $(VENV)/.installed-dev
+	@set -e; for f in benchmarks/*.py; do echo "== $$f"; $(PY) $$f; done
+
+# Regenerates the figures and tables that the README and docs show.
+docs: $(VENV)/.installed-dev
+	$(VENV)/bin/chainedform reproduce --out docs/figures/paper_example.png --path-out docs/figures/paper_path.png
+
+clean:
+	rm -rf $(VENV) build dist .pytest_cache .mypy_cache .ruff_cache .hypothesis

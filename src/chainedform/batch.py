@@ -1,0 +1,225 @@
+"""Batches of single-input phase plans, evaluated for many problems at once.
+
+A :class:`BatchPlan` holds ``N`` plans that share one pattern of moving inputs
+and profiles (for instance the paper's five steps) and differ in start states,
+displacements and durations. A step that has nothing to do in some problem has
+displacement 0 and duration 0 there; indexing (``batch[i]``) drops such steps,
+so ``batch[i]`` equals the scalar plan of problem ``i``.
+
+Array conventions: ``start`` has shape ``(N, 6)``; per-step arrays ``(N, P)``;
+evaluation at times ``t`` of shape ``(M,)`` (shared) or ``(N, M)`` returns
+``(N, M, 6)`` states or ``(N, M, 2)`` inputs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ._validation import FloatArray, as_float_array
+from .plans import TIME_RTOL, Plan
+from .profiles import Profile
+from .segments import Phase, single_input_flow
+
+__all__ = ["BatchPlan"]
+
+
+@dataclass(frozen=True, eq=False)
+class BatchPlan:
+    """``N`` plans of ``P`` single-input phases each, with one input/profile pattern.
+
+    Parameters
+    ----------
+    start : ndarray, shape (N, 6)
+        Start states.
+    moving : tuple of int, length P
+        Moving input (1 or 2) of each step.
+    profiles : tuple of Profile, length P
+        Profile of each step.
+    displacements : ndarray, shape (N, P)
+        Displacement of each step in each problem.
+    durations : ndarray, shape (N, P)
+        Duration of each step (s); 0 only where the displacement is 0.
+    meta : dict, optional
+        Metadata copied to every ``batch[i]``.
+    """
+
+    start: FloatArray
+    moving: tuple[int, ...]
+    profiles: tuple[Profile, ...]
+    displacements: FloatArray
+    durations: FloatArray
+    meta: dict[str, Any] | None = None
+
+    def __post_init__(self) -> None:
+        start = as_float_array(self.start, "start")
+        if start.ndim != 2 or start.shape[1] != 6:
+            raise ValueError(f"start must have shape (N, 6), got {start.shape}")
+        n_steps = len(self.moving)
+        if len(self.profiles) != n_steps or any(m not in (1, 2) for m in self.moving):
+            raise ValueError("moving and profiles must have one entry per step, inputs 1 or 2")
+        disp = np.asarray(self.displacements, dtype=np.float64)
+        dur = np.asarray(self.durations, dtype=np.float64)
+        expected = (start.shape[0], n_steps)
+        if disp.shape != expected or dur.shape != expected:
+            raise ValueError(
+                f"displacements and durations must have shape {expected}, "
+                f"got {disp.shape} and {dur.shape}"
+            )
+        if np.any(dur < 0.0) or np.any((dur == 0.0) & (disp != 0.0)):
+            raise ValueError("durations must be >= 0, and 0 only for steps with zero displacement")
+
+    def __len__(self) -> int:
+        return int(self.start.shape[0])
+
+    @property
+    def n_steps(self) -> int:
+        """Number of steps ``P`` in the shared pattern."""
+        return len(self.moving)
+
+    @cached_property
+    def breakpoints(self) -> FloatArray:
+        """Step boundaries per problem, shape ``(N, P + 1)``, starting at 0."""
+        out = np.zeros((len(self), self.n_steps + 1))
+        np.cumsum(self.durations, axis=1, out=out[:, 1:])
+        return out
+
+    @property
+    def duration(self) -> FloatArray:
+        """Total duration per problem in s, shape ``(N,)``."""
+        return self.breakpoints[:, -1]
+
+    @cached_property
+    def boundary_states(self) -> FloatArray:
+        """Exact states at the step boundaries, shape ``(N, P + 1, 6)``."""
+        out = np.empty((len(self), self.n_steps + 1, 6))
+        out[:, 0] = self.start
+        for k in range(self.n_steps):
+            dur = self.durations[:, k]
+            out[:, k + 1] = single_input_flow(
+                self.moving[k],
+                self.displacements[:, k],
+                dur,
+                self.profiles[k],
+                out[:, k],
+                dur[:, None],
+            )[:, 0]
+        return out
+
+    @cached_property
+    def final_state(self) -> FloatArray:
+        """Exact final states, shape ``(N, 6)``."""
+        z = self.start
+        for k in range(self.n_steps):
+            dur = self.durations[:, k]
+            z = single_input_flow(
+                self.moving[k], self.displacements[:, k], dur, self.profiles[k], z, dur[:, None]
+            )[:, 0]
+        return z
+
+    def _local_times(self, t: ArrayLike) -> FloatArray:
+        t = as_float_array(t, "t")
+        if t.ndim == 1:
+            t = np.broadcast_to(t, (len(self), t.shape[0]))
+        if t.ndim != 2 or t.shape[0] != len(self):
+            raise ValueError(f"t must have shape (M,) or ({len(self)}, M), got {t.shape}")
+        end = self.duration[:, None]
+        slack = TIME_RTOL * np.maximum(1.0, end)
+        if np.any(t < -slack) or np.any(t > end + slack):
+            raise ValueError("times must lie in [0, duration] of each problem")
+        return np.clip(t, 0.0, end)
+
+    def states(self, t: ArrayLike) -> FloatArray:
+        """Exact states at times ``t`` (shape ``(M,)`` or ``(N, M)``): ``(N, M, 6)``."""
+        t = self._local_times(t)
+        bp = self.breakpoints
+        z_b = self.boundary_states
+        out = np.empty((*t.shape, 6))
+        for k in range(self.n_steps):
+            lo = bp[:, k : k + 1]
+            hi = bp[:, k + 1 : k + 2]
+            tau = np.clip(t - lo, 0.0, hi - lo)
+            flow = single_input_flow(
+                self.moving[k],
+                self.displacements[:, k],
+                self.durations[:, k],
+                self.profiles[k],
+                z_b[:, k],
+                tau,
+            )
+            if k == 0:
+                out[...] = flow
+            else:
+                mask = t >= lo
+                out[mask] = flow[mask]
+        return out
+
+    def inputs(self, t: ArrayLike) -> FloatArray:
+        """Right-continuous inputs at times ``t`` (``(M,)`` or ``(N, M)``): ``(N, M, 2)``."""
+        t = self._local_times(t)
+        bp = self.breakpoints
+        out = np.zeros((*t.shape, 2))
+        last = np.full(t.shape, -1, dtype=np.intp)
+        for k in range(self.n_steps):
+            active = (t >= bp[:, k : k + 1]) & (self.durations[:, k : k + 1] > 0.0)
+            last[active] = k
+        for k in range(self.n_steps):
+            mask = last == k
+            if not np.any(mask):
+                continue
+            rows = np.nonzero(mask)[0]
+            dur = self.durations[rows, k]
+            s = (t[mask] - bp[rows, k]) / dur
+            out[mask, self.moving[k] - 1] = (
+                self.displacements[rows, k] / dur**2 * self.profiles[k].acceleration(s)
+            )
+        return out
+
+    def energy(self) -> FloatArray:
+        """Exact input energy per problem, shape ``(N,)``."""
+        total = np.zeros(len(self))
+        for k in range(self.n_steps):
+            dur = self.durations[:, k]
+            safe = np.where(dur > 0.0, dur, 1.0)
+            total += self.profiles[k].energy_coefficient * self.displacements[:, k] ** 2 / safe**3
+        return total
+
+    def peak_inputs(self) -> FloatArray:
+        """Exact ``(max abs(u1), max abs(u2))`` per problem, shape ``(N, 2)``."""
+        peak = np.zeros((len(self), 2))
+        for k in range(self.n_steps):
+            dur = self.durations[:, k]
+            safe = np.where(dur > 0.0, dur, 1.0)
+            value = self.profiles[k].peak_coefficient * np.abs(self.displacements[:, k]) / safe**2
+            col = self.moving[k] - 1
+            peak[:, col] = np.maximum(peak[:, col], value)
+        return peak
+
+    def __getitem__(self, i: int) -> Plan:
+        """The plan of problem ``i``, without the steps that have nothing to do."""
+        if not isinstance(i, (int, np.integer)):
+            raise TypeError(f"index a BatchPlan with an integer, got {type(i).__name__}")
+        n = len(self)
+        if not -n <= i < n:
+            raise IndexError(f"problem index {i} out of range for a batch of {n}")
+        segments = []
+        t = 0.0
+        for k in range(self.n_steps):
+            dur = float(self.durations[i, k])
+            if dur > 0.0:
+                segments.append(
+                    Phase(self.moving[k], t, dur, float(self.displacements[i, k]), self.profiles[k])
+                )
+                t += dur
+        return Plan(self.start[i], tuple(segments), meta=self.meta)
+
+    def __iter__(self):  # type: ignore[no-untyped-def]
+        return (self[i] for i in range(len(self)))
+
+    def __repr__(self) -> str:
+        pattern = ", ".join(f"u{m}" for m in self.moving)
+        return f"BatchPlan(N={len(self)}, steps=[{pattern}])"

@@ -1,0 +1,82 @@
+"""The ``chainedform`` command line.
+
+Each subcommand lives in its own module exposing ``register(subparsers)``,
+which adds its parser and sets ``func(args) -> int``. Bad input of any kind is
+reported as one line on stderr with exit code 2, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import sys
+from collections.abc import Sequence
+
+from ..errors import SolverError
+from . import _plan, _reproduce, _simulate
+
+__all__ = ["main"]
+
+_SUBCOMMANDS = [_reproduce, _plan, _simulate]
+
+# Options that take comma-separated numbers; "--start -1,2,3" would otherwise be
+# read by argparse as an unknown option "-1,2,3".
+_NUMBER_LIST = re.compile(r"^-[\d.]")
+
+
+class _OneLineParser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # type: ignore[override]
+        sys.stderr.write(f"{self.prog}: error: {message} (see --help)\n")
+        raise SystemExit(2)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The top-level parser with every subcommand."""
+    parser = _OneLineParser(
+        prog="chainedform",
+        description="Exact motion planning for the second-order chained form.",
+    )
+    from .. import __version__
+
+    parser.add_argument("--version", action="version", version=f"chainedform {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_OneLineParser)
+    for module in _SUBCOMMANDS:
+        module.register(sub)
+    return parser
+
+
+def _join_negative_values(argv: list[str]) -> list[str]:
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        arg = argv[i]
+        if (
+            arg.startswith("--")
+            and "=" not in arg
+            and i + 1 < len(argv)
+            and _NUMBER_LIST.match(argv[i + 1])
+        ):
+            out.append(f"{arg}={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(arg)
+        i += 1
+    return out
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit code (0 ok, 1 check failed, 2 bad input)."""
+    args_list = _join_negative_values(list(sys.argv[1:] if argv is None else argv))
+    parser = build_parser()
+    args = parser.parse_args(args_list)
+    try:
+        code: int = args.func(args)
+    except (ValueError, TypeError, OSError, SolverError, ImportError) as exc:
+        message = " ".join(str(exc).split()) or type(exc).__name__
+        sys.stderr.write(f"chainedform {args.command}: error: {message}\n")
+        return 2
+    return code
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())

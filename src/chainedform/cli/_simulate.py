@@ -1,0 +1,37 @@
+"""``chainedform simulate``: re-integrate a saved plan and report the deviation."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+import numpy as np
+
+__all__ = ["register"]
+
+
+def register(sub: Any) -> None:
+    p = sub.add_parser("simulate", help="re-integrate a saved plan with solve_ivp")
+    p.add_argument("file", help="plan JSON file written by 'chainedform plan --json'")
+    p.add_argument("--rtol", type=float, default=1e-11, help="integrator rtol (%(default)g)")
+    p.add_argument("--atol", type=float, default=1e-12, help="integrator atol (%(default)g)")
+    p.add_argument("--solver", default="DOP853", help="solve_ivp method (%(default)s)")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..io import load_plan
+    from ..simulate import simulate
+
+    plan = load_plan(args.file)
+    result = simulate(plan, rtol=args.rtol, atol=args.atol, solver=args.solver)
+    print(f"plan: {len(plan)} segments, duration {plan.duration:.10g} s")
+    print(
+        f"integrated with solve_ivp {args.solver} (rtol {args.rtol:g}, atol {args.atol:g}), "
+        f"restarted at {len(plan.breakpoints) - 2} switching times, {result.n_rhs} rhs calls"
+    )
+    print(f"final state (integrated) {np.array2string(result.final_state, precision=10)}")
+    print(f"max deviation from the exact trajectory {result.max_deviation:.3e}")
+    if result.final_error is not None:
+        print(f"end error against the plan's goal {result.final_error:.3e}")
+    return 0

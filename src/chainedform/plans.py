@@ -1,0 +1,242 @@
+"""Plans: a start state followed by contiguous segments, evaluated exactly.
+
+Array conventions: states have shape ``(..., 6)`` ordered
+``(xi1, xi2, xi3, xi1', xi2', xi3')``, inputs ``(..., 2)`` ordered ``(u1, u2)``;
+evaluating at times ``t`` of shape ``S`` returns ``S + (6,)`` or ``S + (2,)``.
+
+Inputs are **right-continuous** at switching times: at a time where one segment
+ends and the next begins, :meth:`Plan.inputs` returns the next segment's value;
+at the final time it returns the last segment's value there (its left limit).
+States are continuous, so the convention does not matter for them.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ._validation import FloatArray, as_float_array
+from .segments import Segment
+
+__all__ = ["Plan"]
+
+#: Relative tolerance on segment contiguity and on evaluation times just outside the plan.
+TIME_RTOL = 1e-12
+
+
+@dataclass(frozen=True, eq=False)
+class Plan:
+    """A motion plan: start state and contiguous segments with exact closed-form flows.
+
+    Parameters
+    ----------
+    start : array_like, shape (6,)
+        State at the first segment's start time.
+    segments : sequence of Segment
+        Contiguous segments (each starts where the previous one ends). May be
+        empty: the plan then stays at ``start`` (duration 0).
+    t0 : float, optional
+        Start time when ``segments`` is empty; otherwise taken from the first segment.
+    meta : dict, optional
+        Free-form metadata (method, options, goal), written to plan files.
+    """
+
+    start: FloatArray
+    segments: tuple[Segment, ...]
+    t0: float = 0.0
+    meta: dict[str, Any] | None = None
+
+    def __post_init__(self) -> None:
+        start = as_float_array(self.start, "start")
+        if start.shape != (6,):
+            raise ValueError(f"start must have shape (6,), got {start.shape}")
+        start = start.copy()
+        start.setflags(write=False)
+        object.__setattr__(self, "start", start)
+        segments = tuple(self.segments)
+        object.__setattr__(self, "segments", segments)
+        if segments:
+            object.__setattr__(self, "t0", float(segments[0].start))
+            scale = max(1.0, abs(segments[-1].end))
+            for k in range(1, len(segments)):
+                gap = segments[k].start - segments[k - 1].end
+                if abs(gap) > TIME_RTOL * scale:
+                    raise ValueError(
+                        f"segments must be contiguous: segment {k} starts at "
+                        f"{segments[k].start!r} but segment {k - 1} ends at {segments[k - 1].end!r}"
+                    )
+        elif not math.isfinite(self.t0):
+            raise ValueError(f"t0 must be finite, got {self.t0!r}")
+
+    # ----------------------------------------------------------------- structure
+    @property
+    def phases(self) -> tuple[Segment, ...]:
+        """Alias of :attr:`segments`."""
+        return self.segments
+
+    def __len__(self) -> int:
+        return len(self.segments)
+
+    @property
+    def t_end(self) -> float:
+        """Final time in s."""
+        return self.segments[-1].end if self.segments else self.t0
+
+    @property
+    def duration(self) -> float:
+        """Total duration in s."""
+        return self.t_end - self.t0
+
+    @cached_property
+    def breakpoints(self) -> FloatArray:
+        """Segment boundaries ``(t0, t1, ..., t_end)``, shape ``(n_segments + 1,)``."""
+        times = [self.t0] + [seg.end for seg in self.segments]
+        out = np.array(times)
+        out.setflags(write=False)
+        return out
+
+    @property
+    def switch_times(self) -> FloatArray:
+        """Interior times where the input law switches, shape ``(n_segments - 1,)``."""
+        return self.breakpoints[1:-1]
+
+    @cached_property
+    def boundary_states(self) -> FloatArray:
+        """Exact states at :attr:`breakpoints`, shape ``(n_segments + 1, 6)``."""
+        states = [self.start]
+        for seg in self.segments:
+            states.append(seg.flow(states[-1], np.array([seg.duration]))[0])
+        out = np.array(states)
+        out.setflags(write=False)
+        return out
+
+    @property
+    def final_state(self) -> FloatArray:
+        """Exact state at the final time, shape ``(6,)``."""
+        return self.boundary_states[-1]
+
+    # ---------------------------------------------------------------- evaluation
+    def _locate(self, t: ArrayLike) -> tuple[FloatArray, np.ndarray]:
+        t = as_float_array(t, "t")
+        lo, hi = self.t0, self.t_end
+        slack = TIME_RTOL * max(1.0, abs(lo), abs(hi))
+        if t.size and (t.min() < lo - slack or t.max() > hi + slack):
+            raise ValueError(
+                f"times must lie in the plan's interval [{lo!r}, {hi!r}], got values in "
+                f"[{t.min()!r}, {t.max()!r}]"
+            )
+        t = np.clip(t, lo, hi)
+        if not self.segments:
+            return t, np.zeros(t.shape, dtype=np.intp)
+        starts = self.breakpoints[:-1]
+        idx = np.searchsorted(starts, t, side="right") - 1
+        return t, np.clip(idx, 0, len(self.segments) - 1)
+
+    def states(self, t: ArrayLike) -> FloatArray:
+        """Exact states at times ``t``.
+
+        Parameters
+        ----------
+        t : array_like, shape S
+            Times in s within ``[t0, t_end]``.
+
+        Returns
+        -------
+        ndarray, shape S + (6,)
+        """
+        t, idx = self._locate(t)
+        out = np.empty((*t.shape, 6))
+        if not self.segments:
+            out[...] = self.start
+            return out
+        z_b = self.boundary_states
+        for k, seg in enumerate(self.segments):
+            mask = idx == k
+            if np.any(mask):
+                out[mask] = seg.flow(z_b[k], t[mask] - seg.start)
+        return out
+
+    def inputs(self, t: ArrayLike) -> FloatArray:
+        """Inputs at times ``t``, right-continuous at switching times.
+
+        Parameters
+        ----------
+        t : array_like, shape S
+            Times in s within ``[t0, t_end]``.
+
+        Returns
+        -------
+        ndarray, shape S + (2,)
+        """
+        t, idx = self._locate(t)
+        out = np.zeros((*t.shape, 2))
+        for k, seg in enumerate(self.segments):
+            mask = idx == k
+            if np.any(mask):
+                out[mask] = seg.inputs(t[mask] - seg.start)
+        return out
+
+    def sample(self, n: int = 501) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Times, states and inputs on a grid that contains every breakpoint.
+
+        Parameters
+        ----------
+        n : int
+            Approximate number of samples (at least 2 per segment).
+
+        Returns
+        -------
+        t : ndarray, shape (m,)
+        states : ndarray, shape (m, 6)
+        inputs : ndarray, shape (m, 2)
+        """
+        t = self.time_grid(n)
+        return t, self.states(t), self.inputs(t)
+
+    def time_grid(self, n: int = 501) -> FloatArray:
+        """Sorted times covering the plan, including every breakpoint, shape ``(m,)``."""
+        if not isinstance(n, (int, np.integer)) or n < 2:
+            raise ValueError(f"n must be an integer >= 2, got {n!r}")
+        if not self.segments:
+            return np.array([self.t0])
+        grid = np.linspace(self.t0, self.t_end, int(n))
+        return np.union1d(grid, self.breakpoints)
+
+    # ------------------------------------------------------------------- figures
+    def energy(self) -> float:
+        """Exact input energy ``integral (u1**2 + u2**2) dt`` over the plan."""
+        return float(sum(seg.energy() for seg in self.segments))
+
+    def peak_inputs(self) -> FloatArray:
+        """Exact ``(max abs(u1), max abs(u2))`` over the plan, shape ``(2,)``."""
+        peak = np.zeros(2)
+        for seg in self.segments:
+            peak = np.maximum(peak, seg.peak_inputs())
+        return peak
+
+    # ---------------------------------------------------------------- conversion
+    def to_dict(self) -> dict[str, Any]:
+        """The plan as a JSON-compatible dictionary (see :mod:`chainedform.io`)."""
+        from .io import plan_to_dict
+
+        return plan_to_dict(self)
+
+    def with_segments(self, segments: Sequence[Segment]) -> Plan:
+        """A plan with the same start and metadata but other segments."""
+        return Plan(self.start, tuple(segments), t0=self.t0, meta=self.meta)
+
+    def __repr__(self) -> str:
+        kinds = ", ".join(
+            f"u{getattr(s, 'input', '?')}" if s.kind == "rest_to_rest" else s.kind
+            for s in self.segments
+        )
+        return (
+            f"Plan(start={self.start.tolist()}, segments=[{kinds}], "
+            f"duration={self.duration:g}, final_state={self.final_state.tolist()})"
+        )

@@ -1,0 +1,158 @@
+"""Plots of plans: time series (the paper's missing Fig. 1) and the (xi1, xi3) path.
+
+Functions take ``ax=``/``axes=`` and return the artists they drew; they never
+call ``plt.show()``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from matplotlib.artist import Artist
+from matplotlib.axes import Axes
+from matplotlib.collections import LineCollection
+
+from .plans import Plan
+
+__all__ = ["plot_path", "plot_time_series"]
+
+_STATE_LABELS = (
+    r"$z_1 = \xi_1$",
+    r"$z_2 = \xi_2$",
+    r"$z_3 = \xi_3$",
+    r"$z_4 = \dot\xi_1$",
+    r"$z_5 = \dot\xi_2$",
+    r"$z_6 = \dot\xi_3$",
+)
+_INPUT_LABELS = (r"$u_1$", r"$u_2$")
+
+
+def _phase_label(plan: Plan, k: int) -> str:
+    seg = plan.segments[k]
+    moving = getattr(seg, "input", None)
+    return f"{k + 1}: u{moving}" if moving is not None else f"{k + 1}: {seg.kind}"
+
+
+def plot_time_series(
+    plan: Plan, axes: Sequence[Axes] | np.ndarray | None = None, *, n: int = 801
+) -> dict[str, Any]:
+    """Plot ``z1..z6`` and ``u1, u2`` against time with switching times marked.
+
+    Parameters
+    ----------
+    plan : Plan
+    axes : sequence of 8 Axes, optional
+        Axes for ``z1..z6, u1, u2`` in that order. By default a new figure with a
+        4 x 2 grid (positions and velocities of each coordinate side by side, inputs last).
+    n : int
+        Approximate number of samples.
+
+    Returns
+    -------
+    dict
+        ``"figure"``, ``"axes"`` (8 Axes), ``"lines"`` (8 Line2D),
+        ``"switches"`` (vertical lines) and ``"labels"`` (phase texts).
+    """
+    if axes is None:
+        import matplotlib.pyplot as plt
+
+        fig, grid = plt.subplots(4, 2, figsize=(10, 8), sharex=True, layout="constrained")
+        order = [grid[0, 0], grid[1, 0], grid[2, 0], grid[0, 1], grid[1, 1], grid[2, 1]]
+        ax_list = [*order, grid[3, 0], grid[3, 1]]
+    else:
+        ax_list = list(np.asarray(axes, dtype=object).reshape(-1))
+        if len(ax_list) != 8:
+            raise ValueError(f"axes must hold 8 Axes (z1..z6, u1, u2), got {len(ax_list)}")
+        fig = ax_list[0].figure
+    t, z, u = plan.sample(n)
+    lines = []
+    for i, ax in enumerate(ax_list):
+        data = z[:, i] if i < 6 else u[:, i - 6]
+        (line,) = ax.plot(t, data, color="C0" if i < 6 else "C3", lw=1.6)
+        ax.set_ylabel(_STATE_LABELS[i] if i < 6 else _INPUT_LABELS[i - 6])
+        ax.grid(True, alpha=0.3)
+        lines.append(line)
+    switches: list[Artist] = []
+    for ax in ax_list:
+        for tb in plan.breakpoints[1:-1]:
+            switches.append(ax.axvline(tb, color="0.5", lw=0.8, ls="--"))
+    labels: list[Artist] = []
+    top_axes = [ax_list[0], ax_list[3]]
+    for k, seg in enumerate(plan.segments):
+        mid = seg.start + 0.5 * seg.duration
+        for ax in top_axes:
+            labels.append(
+                ax.text(
+                    mid,
+                    1.02,
+                    _phase_label(plan, k),
+                    transform=ax.get_xaxis_transform(),
+                    ha="center",
+                    va="bottom",
+                    fontsize=8,
+                    color="0.3",
+                )
+            )
+    for ax in ax_list[-2:]:
+        ax.set_xlabel("time t [s]")
+    return {"figure": fig, "axes": ax_list, "lines": lines, "switches": switches, "labels": labels}
+
+
+def plot_path(
+    plan: Plan,
+    ax: Axes | None = None,
+    *,
+    n: int = 801,
+    cmap: str = "viridis",
+    colorbar: bool = True,
+) -> dict[str, Any]:
+    """Plot the ``(xi1, xi3)`` path coloured by ``xi2``.
+
+    Parameters
+    ----------
+    plan : Plan
+    ax : Axes, optional
+        Target axes; a new figure by default.
+    n : int
+        Approximate number of samples.
+    cmap : str
+        Colormap for ``xi2``.
+    colorbar : bool
+        Whether to add a colour bar for ``xi2``.
+
+    Returns
+    -------
+    dict
+        ``"axes"``, ``"path"`` (LineCollection), ``"start"``, ``"goal"`` (markers),
+        ``"switches"`` (markers at switching times), ``"colorbar"`` (or None).
+    """
+    if ax is None:
+        import matplotlib.pyplot as plt
+
+        _, ax = plt.subplots(figsize=(6, 5), layout="constrained")
+    _, z, _ = plan.sample(n)
+    points = z[:, [0, 2]]
+    segs = np.stack([points[:-1], points[1:]], axis=1)
+    coll = LineCollection(list(segs), cmap=cmap, linewidths=2.0)
+    coll.set_array(0.5 * (z[:-1, 1] + z[1:, 1]))
+    ax.add_collection(coll)
+    ax.autoscale_view()
+    (start,) = ax.plot(*points[0], "o", color="k", label="start")
+    (goal,) = ax.plot(*points[-1], "*", color="C3", ms=12, label="end")
+    zb = plan.boundary_states[1:-1]
+    (switches,) = ax.plot(zb[:, 0], zb[:, 2], "s", mfc="none", color="0.3", ms=6, label="switch")
+    ax.set_xlabel(r"$\xi_1$")
+    ax.set_ylabel(r"$\xi_3$")
+    ax.legend(loc="best", fontsize=8)
+    ax.grid(True, alpha=0.3)
+    cbar = ax.figure.colorbar(coll, ax=ax, label=r"$\xi_2$") if colorbar else None
+    return {
+        "axes": ax,
+        "path": coll,
+        "start": start,
+        "goal": goal,
+        "switches": switches,
+        "colorbar": cbar,
+    }
