@@ -30,7 +30,7 @@ from .segments import register_segment_kind
 __all__ = ["PolynomialSegment"]
 
 
-def _integrate(c: FloatArray) -> FloatArray:
+def _integrate(c: ArrayLike) -> FloatArray:
     """Antiderivative vanishing at ``s = 0`` of power-series coefficients ``c``."""
     return np.asarray(P.polyint(c), dtype=np.float64)
 
