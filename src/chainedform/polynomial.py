@@ -32,7 +32,7 @@ __all__ = ["PolynomialSegment"]
 
 def _integrate(c: ArrayLike) -> FloatArray:
     """Antiderivative vanishing at ``s = 0`` of power-series coefficients ``c``."""
-    return np.asarray(P.polyint(c), dtype=np.float64)
+    return np.asarray(P.polyint(np.asarray(c, dtype=np.float64)), dtype=np.float64)
 
 
 def _abs_max_on_unit(c: FloatArray) -> float:
