@@ -8,7 +8,9 @@ so ``batch[i]`` equals the scalar plan of problem ``i``.
 
 Array conventions: ``start`` has shape ``(N, 6)``; per-step arrays ``(N, P)``;
 evaluation at times ``t`` of shape ``(M,)`` (shared) or ``(N, M)`` returns
-``(N, M, 6)`` states or ``(N, M, 2)`` inputs.
+``(N, M, 6)`` states or ``(N, M, 2)`` inputs. Times may run to the end of the
+longest plan of the batch; after its own end a problem's inputs are zero and its
+state drifts with zero input (a problem that ends at rest stays put).
 """
 
 from __future__ import annotations
@@ -127,11 +129,14 @@ class BatchPlan:
             t = np.broadcast_to(t, (len(self), t.shape[0]))
         if t.ndim != 2 or t.shape[0] != len(self):
             raise ValueError(f"t must have shape (M,) or ({len(self)}, M), got {t.shape}")
-        end = self.duration[:, None]
-        slack = TIME_RTOL * np.maximum(1.0, end)
-        if np.any(t < -slack) or np.any(t > end + slack):
-            raise ValueError("times must lie in [0, duration] of each problem")
-        return np.clip(t, 0.0, end)
+        longest = float(self.duration.max()) if len(self) else 0.0
+        slack = TIME_RTOL * max(1.0, longest)
+        if t.size and (t.min() < -slack or t.max() > longest + slack):
+            raise ValueError(
+                f"times must lie in [0, {longest!r}] (the longest plan of the batch), got values "
+                f"in [{t.min()!r}, {t.max()!r}]"
+            )
+        return np.clip(t, 0.0, longest)
 
     def states(self, t: ArrayLike) -> FloatArray:
         """Exact states at times ``t`` (shape ``(M,)`` or ``(N, M)``): ``(N, M, 6)``."""
@@ -156,6 +161,9 @@ class BatchPlan:
             else:
                 mask = t >= lo
                 out[mask] = flow[mask]
+        # After its own end a problem drifts with zero input (at rest it stays put).
+        after = np.maximum(t - bp[:, -1:], 0.0)
+        out[..., :3] += out[..., 3:] * after[..., None]
         return out
 
     def inputs(self, t: ArrayLike) -> FloatArray:
@@ -167,6 +175,7 @@ class BatchPlan:
         for k in range(self.n_steps):
             active = (t >= bp[:, k : k + 1]) & (self.durations[:, k : k + 1] > 0.0)
             last[active] = k
+        last[t > bp[:, -1:]] = -1  # past its own end a problem's inputs are zero
         for k in range(self.n_steps):
             mask = last == k
             if not np.any(mask):
