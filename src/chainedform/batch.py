@@ -36,16 +36,18 @@ class BatchPlan:
 
     Parameters
     ----------
-    start : ndarray, shape (N, 6)
-        Start states.
+    start : ndarray, shape (N, 6) or (N, 3)
+        Start states, or start positions of problems that start at rest.
     moving : tuple of int, length P
         Moving input (1 or 2) of each step.
     profiles : tuple of Profile, length P
         Profile of each step.
     displacements : ndarray, shape (N, P)
         Displacement of each step in each problem.
-    durations : ndarray, shape (N, P)
-        Duration of each step (s); 0 only where the displacement is 0.
+    durations : ndarray, shape (N, P) or (P,)
+        Duration of each step (s), per problem or shared by all problems.
+        A step whose displacement is exactly 0 has nothing to do and is
+        dropped (it lasts 0 s), as the scalar planners drop it.
     meta : dict, optional
         Metadata copied to every ``batch[i]``.
     """
@@ -59,21 +61,36 @@ class BatchPlan:
 
     def __post_init__(self) -> None:
         start = as_float_array(self.start, "start")
-        if start.ndim != 2 or start.shape[1] != 6:
-            raise ValueError(f"start must have shape (N, 6), got {start.shape}")
+        if start.ndim != 2 or start.shape[1] not in (3, 6):
+            raise ValueError(f"start must have shape (N, 6) or (N, 3), got {start.shape}")
+        if start.shape[1] == 3:
+            full = np.zeros((start.shape[0], 6))
+            full[:, :3] = start
+            start = full
+        object.__setattr__(self, "start", start)
         n_steps = len(self.moving)
         if len(self.profiles) != n_steps or any(m not in (1, 2) for m in self.moving):
             raise ValueError("moving and profiles must have one entry per step, inputs 1 or 2")
-        disp = np.asarray(self.displacements, dtype=np.float64)
-        dur = np.asarray(self.durations, dtype=np.float64)
+        disp = as_float_array(self.displacements, "displacements")
+        dur = as_float_array(self.durations, "durations")
         expected = (start.shape[0], n_steps)
-        if disp.shape != expected or dur.shape != expected:
+        if disp.shape != expected or dur.shape not in (expected, (n_steps,)):
             raise ValueError(
-                f"displacements and durations must have shape {expected}, "
-                f"got {disp.shape} and {dur.shape}"
+                f"displacements must have shape {expected} and durations {expected} or "
+                f"({n_steps},), got {disp.shape} and {dur.shape}"
             )
-        if np.any(dur < 0.0) or np.any((dur == 0.0) & (disp != 0.0)):
+        if dur.ndim == 1:
+            if np.any(dur <= 0.0):
+                raise ValueError(f"shared step durations must be positive, got {dur.tolist()}")
+        elif np.any(dur < 0.0) or np.any((dur == 0.0) & (disp != 0.0)):
             raise ValueError("durations must be >= 0, and 0 only for steps with zero displacement")
+        object.__setattr__(self, "displacements", disp)
+        object.__setattr__(self, "durations", dur)
+
+    @cached_property
+    def step_durations(self) -> FloatArray:
+        """Duration of each step in each problem (0 for dropped steps), shape ``(N, P)``."""
+        return np.where(self.displacements != 0.0, self.durations, 0.0)
 
     def __len__(self) -> int:
         return int(self.start.shape[0])
@@ -87,7 +104,7 @@ class BatchPlan:
     def breakpoints(self) -> FloatArray:
         """Step boundaries per problem, shape ``(N, P + 1)``, starting at 0."""
         out = np.zeros((len(self), self.n_steps + 1))
-        np.cumsum(self.durations, axis=1, out=out[:, 1:])
+        np.cumsum(self.step_durations, axis=1, out=out[:, 1:])
         return out
 
     @property
@@ -101,7 +118,7 @@ class BatchPlan:
         out = np.empty((len(self), self.n_steps + 1, 6))
         out[:, 0] = self.start
         for k in range(self.n_steps):
-            dur = self.durations[:, k]
+            dur = self.step_durations[:, k]
             out[:, k + 1] = single_input_flow(
                 self.moving[k],
                 self.displacements[:, k],
@@ -117,7 +134,7 @@ class BatchPlan:
         """Exact final states, shape ``(N, 6)``."""
         z = self.start
         for k in range(self.n_steps):
-            dur = self.durations[:, k]
+            dur = self.step_durations[:, k]
             z = single_input_flow(
                 self.moving[k], self.displacements[:, k], dur, self.profiles[k], z, dur[:, None]
             )[:, 0]
@@ -143,24 +160,22 @@ class BatchPlan:
         t = self._local_times(t)
         bp = self.breakpoints
         z_b = self.boundary_states
+        dur = self.step_durations
+        # Step of each (problem, time): the last step starting at or before t.
+        step = np.zeros(t.shape, dtype=np.intp)
+        for k in range(1, self.n_steps):
+            step += t >= bp[:, k : k + 1]
         out = np.empty((*t.shape, 6))
         for k in range(self.n_steps):
-            lo = bp[:, k : k + 1]
-            hi = bp[:, k + 1 : k + 2]
-            tau = np.clip(t - lo, 0.0, hi - lo)
-            flow = single_input_flow(
-                self.moving[k],
-                self.displacements[:, k],
-                self.durations[:, k],
-                self.profiles[k],
-                z_b[:, k],
-                tau,
-            )
-            if k == 0:
-                out[...] = flow
-            else:
-                mask = t >= lo
-                out[mask] = flow[mask]
+            mask = step == k
+            if not np.any(mask):
+                continue
+            rows = np.nonzero(mask)[0]
+            tau = np.minimum(t[mask] - bp[rows, k], dur[rows, k])
+            out[mask] = single_input_flow(
+                self.moving[k], self.displacements[rows, k], dur[rows, k], self.profiles[k],
+                z_b[rows, k], tau[:, None],
+            )[:, 0]
         # After its own end a problem drifts with zero input (at rest it stays put).
         after = np.maximum(t - bp[:, -1:], 0.0)
         out[..., :3] += out[..., 3:] * after[..., None]
@@ -173,7 +188,7 @@ class BatchPlan:
         out = np.zeros((*t.shape, 2))
         last = np.full(t.shape, -1, dtype=np.intp)
         for k in range(self.n_steps):
-            active = (t >= bp[:, k : k + 1]) & (self.durations[:, k : k + 1] > 0.0)
+            active = (t >= bp[:, k : k + 1]) & (self.step_durations[:, k : k + 1] > 0.0)
             last[active] = k
         last[t > bp[:, -1:]] = -1  # past its own end a problem's inputs are zero
         for k in range(self.n_steps):
@@ -181,7 +196,7 @@ class BatchPlan:
             if not np.any(mask):
                 continue
             rows = np.nonzero(mask)[0]
-            dur = self.durations[rows, k]
+            dur = self.step_durations[rows, k]
             s = (t[mask] - bp[rows, k]) / dur
             out[mask, self.moving[k] - 1] = (
                 self.displacements[rows, k] / dur**2 * self.profiles[k].acceleration(s)
@@ -192,7 +207,7 @@ class BatchPlan:
         """Exact input energy per problem, shape ``(N,)``."""
         total = np.zeros(len(self))
         for k in range(self.n_steps):
-            dur = self.durations[:, k]
+            dur = self.step_durations[:, k]
             safe = np.where(dur > 0.0, dur, 1.0)
             total += self.profiles[k].energy_coefficient * self.displacements[:, k] ** 2 / safe**3
         return total
@@ -201,7 +216,7 @@ class BatchPlan:
         """Exact ``(max abs(u1), max abs(u2))`` per problem, shape ``(N, 2)``."""
         peak = np.zeros((len(self), 2))
         for k in range(self.n_steps):
-            dur = self.durations[:, k]
+            dur = self.step_durations[:, k]
             safe = np.where(dur > 0.0, dur, 1.0)
             value = self.profiles[k].peak_coefficient * np.abs(self.displacements[:, k]) / safe**2
             col = self.moving[k] - 1
@@ -218,7 +233,7 @@ class BatchPlan:
         segments = []
         t = 0.0
         for k in range(self.n_steps):
-            dur = float(self.durations[i, k])
+            dur = float(self.step_durations[i, k])
             if dur > 0.0:
                 segments.append(
                     Phase(self.moving[k], t, dur, float(self.displacements[i, k]), self.profiles[k])

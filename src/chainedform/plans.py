@@ -13,7 +13,7 @@ States are continuous, so the convention does not matter for them.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Any
@@ -122,7 +122,7 @@ class Plan:
         return self.boundary_states[-1]
 
     # ---------------------------------------------------------------- evaluation
-    def _locate(self, t: ArrayLike) -> tuple[FloatArray, np.ndarray]:
+    def _checked_times(self, t: ArrayLike) -> FloatArray:
         t = as_float_array(t, "t")
         lo, hi = self.t0, self.t_end
         slack = TIME_RTOL * max(1.0, abs(lo), abs(hi))
@@ -131,12 +131,26 @@ class Plan:
                 f"times must lie in the plan's interval [{lo!r}, {hi!r}], got values in "
                 f"[{t.min()!r}, {t.max()!r}]"
             )
-        t = np.clip(t, lo, hi)
-        if not self.segments:
-            return t, np.zeros(t.shape, dtype=np.intp)
-        starts = self.breakpoints[:-1]
-        idx = np.searchsorted(starts, t, side="right") - 1
-        return t, np.clip(idx, 0, len(self.segments) - 1)
+        return np.clip(t, lo, hi)
+
+    def _pieces(self, t: FloatArray) -> Iterator[tuple[int, Segment, Any]]:
+        """``(k, segment, where)`` for the times of ``t`` in each segment (right-continuous).
+
+        ``where`` is a slice when ``t`` is 1-D and sorted (the common case, no masks),
+        otherwise a boolean mask.
+        """
+        starts = self.breakpoints[1:-1]
+        if t.ndim == 1 and (t.size < 2 or bool(np.all(t[1:] >= t[:-1]))):
+            cuts = [0, *np.searchsorted(t, starts, side="left").tolist(), t.size]
+            for k, seg in enumerate(self.segments):
+                if cuts[k + 1] > cuts[k]:
+                    yield k, seg, slice(cuts[k], cuts[k + 1])
+            return
+        idx = np.searchsorted(starts, t, side="right")
+        for k, seg in enumerate(self.segments):
+            mask = idx == k
+            if np.any(mask):
+                yield k, seg, mask
 
     def states(self, t: ArrayLike) -> FloatArray:
         """Exact states at times ``t``.
@@ -150,16 +164,14 @@ class Plan:
         -------
         ndarray, shape S + (6,)
         """
-        t, idx = self._locate(t)
+        t = self._checked_times(t)
         out = np.empty((*t.shape, 6))
         if not self.segments:
             out[...] = self.start
             return out
         z_b = self.boundary_states
-        for k, seg in enumerate(self.segments):
-            mask = idx == k
-            if np.any(mask):
-                out[mask] = seg.flow(z_b[k], t[mask] - seg.start)
+        for k, seg, where in self._pieces(t):
+            out[where] = seg.flow(z_b[k], t[where] - seg.start)
         return out
 
     def inputs(self, t: ArrayLike) -> FloatArray:
@@ -174,12 +186,10 @@ class Plan:
         -------
         ndarray, shape S + (2,)
         """
-        t, idx = self._locate(t)
+        t = self._checked_times(t)
         out = np.zeros((*t.shape, 2))
-        for k, seg in enumerate(self.segments):
-            mask = idx == k
-            if np.any(mask):
-                out[mask] = seg.inputs(t[mask] - seg.start)
+        for _, seg, where in self._pieces(t):
+            out[where] = seg.inputs(t[where] - seg.start)
         return out
 
     def sample(self, n: int = 501) -> tuple[FloatArray, FloatArray, FloatArray]:

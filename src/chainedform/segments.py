@@ -134,26 +134,25 @@ def single_input_flow(
     p = profile.position(s)
     dp = profile.velocity(s)
     x1, x2, x3, v1, v2, v3 = (z0[..., i] for i in range(6))
-    out = np.empty((*np.broadcast_shapes(tau.shape, z0.shape[:-1]), 6))
+    # Build component-major (6, ...) so each component is one contiguous write.
+    out = np.empty((6, *np.broadcast_shapes(tau.shape, z0.shape[:-1])))
     if moving == 2:
-        out[..., 0] = x1 + v1 * tau
-        out[..., 1] = x2 + v2 * tau + d * p
-        out[..., 2] = x3 + v3 * tau
-        out[..., 3] = v1
-        out[..., 4] = v2 + d * dp / t_safe
-        out[..., 5] = v3
+        out[0] = x1 + v1 * tau
+        out[1] = x2 + v2 * tau + d * p
+        out[2] = x3 + v3 * tau
+        out[3] = v1
+        out[4] = v2 + d * dp / t_safe
+        out[5] = v3
     elif moving == 1:
-        out[..., 0] = x1 + v1 * tau + d * p
-        out[..., 1] = x2 + v2 * tau
-        out[..., 3] = v1 + d * dp / t_safe
-        out[..., 4] = v2
-        out[..., 5] = v3 + x2 * d * dp / t_safe + v2 * d * (s * dp - p)
-        out[..., 2] = (
-            x3 + v3 * tau + x2 * d * p + v2 * d * t_safe * (s * p - 2.0 * profile.integral(s))
-        )
+        out[0] = x1 + v1 * tau + d * p
+        out[1] = x2 + v2 * tau
+        out[3] = v1 + d * dp / t_safe
+        out[4] = v2
+        out[5] = v3 + x2 * d * dp / t_safe + v2 * d * (s * dp - p)
+        out[2] = x3 + v3 * tau + x2 * d * p + v2 * d * t_safe * (s * p - 2.0 * profile.integral(s))
     else:
         raise ValueError(f"moving input must be 1 or 2, got {moving!r}")
-    return out
+    return np.moveaxis(out, 0, -1)
 
 
 _CHECKED_PROFILE_TYPES: set[type] = {Sinusoid}
