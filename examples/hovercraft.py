@@ -18,9 +18,9 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.pyplot as plt
 
-from chainedform.vehicles import (  # noqa: E402
+from chainedform.vehicles import (
     Hovercraft,
     animate,
     plan_vehicle,

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from chainedform import get_method
 from chainedform.cli import main
 from chainedform.vehicles import (
     animate,
@@ -17,6 +18,9 @@ from chainedform.vehicles import (
     plot_vehicle_path,
 )
 from chainedform.vehicles.animation import frame_times
+
+# Whether the state-switching planner takes the chart bound itself (then it refuses steep c).
+_BOUNDED = "max_abs_xi2" in get_method("state_switching").options
 
 
 @pytest.fixture(scope="module")
@@ -111,7 +115,8 @@ def test_cli_plans_resimulates_and_writes(tmp_path, capsys):
         (["hovercraft", "--start", "0,0,0", "--goal", "1,0,0", "--mass", "-1"], "mass"),
         (["pvtol", "--start", "0,0,1.5", "--goal", "1,0,0"], "exceeds max_angle"),
         (
-            ["hovercraft", "--start", "0,0,0", "--goal", "1,1,0", "--switch-value", "20"],
+            ["hovercraft", "--start", "0,0,0", "--goal", "1,1,0", "--switch-value", "20"]
+            + (["--option", "max_abs_xi2=100"] if _BOUNDED else []),
             "leaves the chart at t =",
         ),
         (["hovercraft", "--start", "0,0,0", "--goal", "1,1,0", "--option", "x=1"], "unknown"),

@@ -74,7 +74,7 @@ def test_hovercraft_thrust_peak_is_exact():
             expected = max(expected, craft.mass * seg.peak_inputs()[0] / math.cos(math.atan(z0[1])))
     # Peak search refines a sampled maximum to ~1e-12 s; the value is then exact to rounding.
     assert traj.peak_inputs()[0] == pytest.approx(expected, rel=1e-10)
-    t, _, f = traj.sample(4001)
+    _, _, f = traj.sample(4001)
     assert np.all(np.abs(f) <= traj.peak_inputs() * (1 + 1e-12))
     assert np.max(np.abs(f[:, 1])) >= traj.peak_inputs()[1] * (1 - 1e-5)
 
@@ -87,12 +87,17 @@ def test_peak_angle_equals_switch_angle():
 
 @pytest.mark.parametrize("vehicle", VEHICLES, ids=IDS)
 def test_chart_check_fires_on_a_planned_excursion(vehicle):
+    steep = math.tan(math.radians(85))
+    # Where the planner takes the bound it refuses the switch value itself ...
+    if "max_abs_xi2" in get_method("state_switching").options:
+        with pytest.raises(ValueError, match="max_abs_xi2"):
+            plan_vehicle(vehicle, (0, 0, 0), (1, 1, 0), switch_value=steep)
+    # ... and with the planner's bound lifted, the trajectory check still fires.
+    loose = {"max_abs_xi2": 100.0} if "max_abs_xi2" in get_method("state_switching").options else {}
     with pytest.raises(ChartError, match=r"leaves the chart at t = [0-9.]+ s.*deg"):
-        plan_vehicle(vehicle, (0, 0, 0), (1, 1, 0), switch_value=math.tan(math.radians(85)))
+        plan_vehicle(vehicle, (0, 0, 0), (1, 1, 0), switch_value=steep, **loose)
     # the same plan passes with a larger max_angle
-    plan_vehicle(
-        vehicle, (0, 0, 0), (1, 1, 0), switch_value=math.tan(math.radians(85)), max_angle=1.5
-    )
+    plan_vehicle(vehicle, (0, 0, 0), (1, 1, 0), switch_value=steep, max_angle=1.5, **loose)
 
 
 def test_chart_check_fires_on_a_constructed_plan_and_names_the_time():
@@ -115,7 +120,7 @@ def test_chart_check_fires_on_a_constructed_plan_and_names_the_time():
 
 
 def test_poses_outside_the_chart_and_moving_poses_are_refused():
-    with pytest.raises(ChartError, match="start_pose: th = 1.5 rad"):
+    with pytest.raises(ChartError, match=r"start_pose: th = 1\.5 rad"):
         plan_vehicle(Hovercraft(), (0, 0, 1.5), (0, 0, 0))
     with pytest.raises(ChartError, match="goal_pose"):
         plan_vehicle("ppr", (0, 0, 0), (0, 0, -2.0), max_angle=1.2)
@@ -171,9 +176,9 @@ def test_json_and_csv_round_trip(tmp_path):
 
 
 def test_trajectory_rejects_bad_arguments():
-    with pytest.raises(TypeError, match="must implement chainedform.vehicles.Vehicle"):
+    with pytest.raises(TypeError, match=r"must implement chainedform\.vehicles\.Vehicle"):
         VehicleTrajectory("hovercraft", Plan(np.zeros(6), ()))
-    with pytest.raises(TypeError, match="plan must be a chainedform.Plan"):
+    with pytest.raises(TypeError, match=r"plan must be a chainedform\.Plan"):
         VehicleTrajectory(Hovercraft(), {"start": [0] * 6})
     traj = plan_vehicle("hovercraft", (0, 0, 0), (1, 0, 0))
     with pytest.raises(ValueError, match="t_eval must be non-empty and within"):

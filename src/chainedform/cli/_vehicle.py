@@ -1,0 +1,235 @@
+"""``chainedform vehicle``: plan a real vehicle between poses, re-simulate it, draw it."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+from typing import Any
+
+from ._common import format_table, number_list
+
+__all__ = ["TOLERANCE", "parse_option", "register"]
+
+#: Largest accepted end-state error of the physical re-simulation (exit 1 beyond it).
+TOLERANCE = 1e-6
+
+_PARAM_HELP = {
+    "mass": "mass m in kg",
+    "inertia": "yaw inertia J in kg m^2",
+    "length": "length in m (hull; link 3 for ppr; drawing)",
+    "width": "hull width in m (drawing)",
+    "m1": "mass of link 1 (x carriage) in kg",
+    "m2": "mass of link 2 (y carriage) in kg",
+    "m3": "mass of link 3 (passive) in kg",
+    "inertia3": "inertia of link 3 about its centre of mass in kg m^2",
+    "d": "joint to centre-of-mass distance of link 3 in m (non-zero)",
+    "eps": "coupling eps in m",
+    "span": "wing span in m (drawing)",
+}
+
+
+def parse_option(text: str) -> tuple[str, Any]:
+    """``"name=value"`` -> ``(name, value)`` with ``value`` a float when it parses as one."""
+    name, sep, raw = text.partition("=")
+    if not sep or not name.strip():
+        raise argparse.ArgumentTypeError(f"--option expects name=value, got {text!r}")
+    value: Any
+    lowered = raw.strip().lower()
+    if lowered in ("true", "false"):
+        value = lowered == "true"
+    else:
+        try:
+            value = float(raw)
+        except ValueError:
+            value = raw
+    return name.strip().replace("-", "_"), value
+
+
+def _add_common(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--start",
+        required=True,
+        type=number_list("--start", (3,)),
+        help="start pose x,y,th at rest (m, m, rad; joint values for ppr)",
+    )
+    p.add_argument(
+        "--goal", required=True, type=number_list("--goal", (3,)), help="goal pose x,y,th at rest"
+    )
+    p.add_argument(
+        "--degrees", action="store_true", help="read the th of --start/--goal in degrees"
+    )
+    p.add_argument("--method", default="state_switching", help="chained planner (%(default)s)")
+    p.add_argument(
+        "--switch-value", type=float, default=None, help="xi2 level c (1 is 45 deg; default 1)"
+    )
+    p.add_argument("--phase-duration", type=float, default=None, help="phase duration in s")
+    p.add_argument("--profile", default=None, help="rest-to-rest profile (default sinusoid)")
+    p.add_argument(
+        "--option",
+        action="append",
+        default=[],
+        type=parse_option,
+        metavar="NAME=VALUE",
+        help="any other planner option (repeatable)",
+    )
+    p.add_argument(
+        "--max-angle-deg",
+        type=float,
+        default=80.0,
+        help="largest accepted abs(th) in degrees, below 90 (%(default)g)",
+    )
+    p.add_argument("--animate", default=None, metavar="F", help="write an animation (.gif/.mp4)")
+    p.add_argument("--frames", type=int, default=None, help="animation frames (default fps*T+1)")
+    p.add_argument("--fps", type=float, default=20.0, help="animation frame rate (%(default)g)")
+    p.add_argument("--frame", default=None, metavar="F", help="write one still frame (PNG)")
+    p.add_argument(
+        "--frame-time", type=float, default=None, help="time of --frame in s (default: middle)"
+    )
+    p.add_argument("--csv", default=None, metavar="F", help="physical and chained time series")
+    p.add_argument("--json", default=None, metavar="F", help="the trajectory as JSON")
+    p.add_argument("--plot", default=None, metavar="F", help="figure of inputs and angle")
+    p.add_argument("--path-plot", default=None, metavar="F", help="figure of path and snapshots")
+
+
+def register(sub: Any) -> None:
+    from ..vehicles.registry import available_vehicles, vehicle_factory
+
+    p = sub.add_parser(
+        "vehicle",
+        help="plan a hovercraft, PPR arm or PVTOL between poses and re-simulate it",
+        description="Plan a rest-to-rest motion of a real vehicle in physical coordinates, "
+        "print its peak inputs and the end-pose error of an independent physical "
+        "re-simulation, and optionally animate, plot or export it.",
+    )
+    kinds = p.add_subparsers(dest="vehicle", required=True, parser_class=type(p))
+    for kind in available_vehicles():
+        factory = vehicle_factory(kind)
+        doc = (factory.__doc__ or kind).strip().splitlines()[0]
+        vp = kinds.add_parser(kind, help=doc, description=doc)
+        group = vp.add_argument_group("vehicle parameters (SI units; defaults in brackets)")
+        if dataclasses.is_dataclass(factory):
+            for field in dataclasses.fields(factory):
+                default = field.default
+                group.add_argument(
+                    f"--{field.name.replace('_', '-')}",
+                    dest=f"param_{field.name}",
+                    metavar=field.name.upper(),
+                    type=float,
+                    default=None,
+                    help=f"{_PARAM_HELP.get(field.name, field.name)} [{default:g}]",
+                )
+        _add_common(vp)
+        vp.set_defaults(func=run)
+
+
+def _options(args: argparse.Namespace) -> dict[str, Any]:
+    options: dict[str, Any] = dict(args.option)
+    for name in ("switch_value", "phase_duration", "profile"):
+        value = getattr(args, name)
+        if value is not None:
+            options[name] = value
+    return options
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..vehicles import get_vehicle, plan_vehicle, simulate_vehicle
+
+    params = {
+        k[len("param_") :]: v
+        for k, v in vars(args).items()
+        if k.startswith("param_") and v is not None
+    }
+    vehicle = get_vehicle(args.vehicle, **params)
+    start, goal = list(args.start), list(args.goal)
+    if args.degrees:
+        start[2], goal[2] = math.radians(start[2]), math.radians(goal[2])
+    if not 0.0 < args.max_angle_deg < 90.0:
+        raise ValueError(f"--max-angle-deg must lie in (0, 90), got {args.max_angle_deg:g}")
+    traj = plan_vehicle(
+        vehicle,
+        start,
+        goal,
+        method=args.method,
+        max_angle=math.radians(args.max_angle_deg),
+        **_options(args),
+    )
+    print(f"{vehicle!r}")
+    print(
+        f"plan: {args.method}, {len(traj.plan)} segments, duration {traj.duration:.10g} s, "
+        f"from pose {_pose(traj.start_pose)} to {_pose(traj.goal_pose)}"
+    )
+    peaks, times = traj.peak_inputs(), traj.peak_input_times()
+    rows = [
+        (name, float(p), unit, float(t))
+        for name, unit, p, t in zip(
+            vehicle.input_names, vehicle.input_units, peaks, times, strict=True
+        )
+    ]
+    print(format_table(("input", "peak |value|", "unit", "at t [s]"), rows))
+    angle, t_angle = traj.peak_angle()
+    print(
+        f"peak |th| {math.degrees(angle):.6g} deg at t = {t_angle:.6g} s "
+        f"(max_angle {args.max_angle_deg:g} deg)"
+    )
+    sim = simulate_vehicle(traj)
+    print(
+        "physical re-simulation (solve_ivp DOP853, rtol 1e-12, atol 1e-13, restarted at "
+        f"{len(traj.breakpoints) - 2} switches, {sim.n_rhs} rhs calls):"
+    )
+    print(
+        f"  end-pose error: position {sim.position_error:.3e} m, angle {sim.angle_error:.3e} rad, "
+        f"velocity {sim.velocity_error:.3e}; max deviation from the exact trajectory "
+        f"{sim.max_deviation:.3e}"
+    )
+    _outputs(args, traj)
+    if sim.final_error > TOLERANCE:
+        print(f"FAILED: end-state error {sim.final_error:.3e} exceeds {TOLERANCE:g}")
+        return 1
+    return 0
+
+
+def _pose(p: Any) -> str:
+    return f"({p[0]:.6g} m, {p[1]:.6g} m, {math.degrees(p[2]):.6g} deg)"
+
+
+def _outputs(args: argparse.Namespace, traj: Any) -> None:
+    if args.json:
+        traj.save(args.json)
+        print(f"trajectory written to {args.json}")
+    if args.csv:
+        traj.write_csv(args.csv)
+        print(f"time series written to {args.csv}")
+    if args.plot or args.path_plot or args.frame:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        from ..vehicles import draw_vehicle, plot_vehicle_inputs, plot_vehicle_path
+
+        if args.plot:
+            art = plot_vehicle_inputs(traj)
+            art["figure"].savefig(args.plot, dpi=110)
+            plt.close(art["figure"])
+            print(f"input figure written to {args.plot}")
+        if args.path_plot:
+            art = plot_vehicle_path(traj)
+            art["axes"].figure.savefig(args.path_plot, dpi=110)
+            plt.close(art["axes"].figure)
+            print(f"path figure written to {args.path_plot}")
+        if args.frame:
+            t = traj.t0 + 0.5 * traj.duration if args.frame_time is None else args.frame_time
+            if not traj.t0 <= t <= traj.t_end:
+                raise ValueError(
+                    f"--frame-time must lie in [{traj.t0:g}, {traj.t_end:g}] s, got {t:g}"
+                )
+            art = draw_vehicle(traj, t)
+            art["axes"].figure.savefig(args.frame, dpi=100, bbox_inches="tight")
+            plt.close(art["axes"].figure)
+            print(f"frame at t = {t:.6g} s written to {args.frame}")
+    if args.animate:
+        from ..vehicles import animate
+
+        path = animate(traj, args.animate, fps=args.fps, frames=args.frames)
+        print(f"animation written to {path}")

@@ -1,0 +1,292 @@
+"""Vehicle trajectories: a chained plan seen through a vehicle's exact maps.
+
+:class:`VehicleTrajectory` pairs a :class:`~chainedform.Plan` with a vehicle;
+physical states and inputs at any time are the images of the plan's exact
+chained states and inputs, so they are exact too. Files:
+
+* JSON ``{"format": "chainedform.vehicle_trajectory", "version": 1,
+  "vehicle": {"kind": ..., "params": {...}}, "max_angle": rad,
+  "plan": <a chainedform.plan dict>, "summary": {...}}``; ``summary`` (poses,
+  duration, peaks) is written for readers and ignored when loading;
+* CSV with columns ``t``, the physical states and inputs, then ``z1..z6, u1, u2``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import dataclass
+from functools import cached_property
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .._validation import FloatArray
+from ..errors import PlanFormatError
+from ..io import plan_from_dict, plan_to_dict
+from ..plans import Plan
+from ._base import Vehicle
+from ._peaks import segment_peaks
+from .chart import DEFAULT_MAX_ANGLE, check_chart, validate_max_angle
+
+__all__ = [
+    "TRAJECTORY_FORMAT",
+    "TRAJECTORY_VERSION",
+    "VehicleTrajectory",
+    "load_trajectory",
+    "trajectory_from_dict",
+]
+
+TRAJECTORY_FORMAT = "chainedform.vehicle_trajectory"
+TRAJECTORY_VERSION = 1
+
+
+@dataclass(frozen=True, eq=False)
+class VehicleTrajectory:
+    """A chained plan for a vehicle, with exact physical states and inputs.
+
+    Construction checks the chart: the angle must stay within ``max_angle``
+    throughout, otherwise :class:`~chainedform.errors.ChartError` names the time.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The physical system (see :mod:`chainedform.vehicles`).
+    plan : Plan
+        A plan of the second-order chained form in the vehicle's chained coordinates.
+    max_angle : float
+        Largest accepted ``abs(th)`` in rad, in ``(0, pi/2)``; default 80 deg.
+    """
+
+    vehicle: Vehicle
+    plan: Plan
+    max_angle: float = DEFAULT_MAX_ANGLE
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.vehicle, Vehicle):
+            raise TypeError(
+                "vehicle must implement chainedform.vehicles.Vehicle (e.g. Hovercraft()), "
+                f"got {type(self.vehicle).__name__}"
+            )
+        if not isinstance(self.plan, Plan):
+            raise TypeError(
+                f"plan must be a chainedform.Plan (one problem), got {type(self.plan).__name__}"
+            )
+        object.__setattr__(self, "max_angle", validate_max_angle(self.max_angle))
+        check_chart(self.plan, self.max_angle, sign=self.vehicle.chart_sign)
+
+    # ------------------------------------------------------------------ timing
+    @property
+    def t0(self) -> float:
+        """Start time in s."""
+        return self.plan.t0
+
+    @property
+    def t_end(self) -> float:
+        """Final time in s."""
+        return self.plan.t_end
+
+    @property
+    def duration(self) -> float:
+        """Duration in s."""
+        return self.plan.duration
+
+    @property
+    def breakpoints(self) -> FloatArray:
+        """Switching times including both ends, shape ``(n_segments + 1,)``."""
+        return self.plan.breakpoints
+
+    # -------------------------------------------------------------- evaluation
+    def states(self, t: ArrayLike) -> FloatArray:
+        """Exact physical states at times ``t`` (s): shape ``t.shape + (6,)``."""
+        return self.vehicle.from_chained(self.plan.states(t))
+
+    def inputs(self, t: ArrayLike) -> FloatArray:
+        """Exact physical inputs at times ``t`` (right-continuous): ``t.shape + (2,)``."""
+        return self.vehicle.inputs_from_chained(self.plan.states(t), self.plan.inputs(t))
+
+    def chained_states(self, t: ArrayLike) -> FloatArray:
+        """Chained states ``z`` at times ``t``: ``t.shape + (6,)``."""
+        return self.plan.states(t)
+
+    def chained_inputs(self, t: ArrayLike) -> FloatArray:
+        """Chained inputs ``u`` at times ``t``: ``t.shape + (2,)``."""
+        return self.plan.inputs(t)
+
+    def on_segment(self, k: int, tau: ArrayLike) -> tuple[FloatArray, FloatArray]:
+        """Physical states and inputs at local times ``tau`` of segment ``k`` (closed interval).
+
+        Returns
+        -------
+        q : ndarray, shape tau.shape + (6,)
+        f : ndarray, shape tau.shape + (2,)
+            Inputs of segment ``k`` itself, also at its end (the left limit there).
+        """
+        seg = self.plan.segments[k]
+        tau = np.asarray(tau, dtype=np.float64)
+        z = seg.flow(self.plan.boundary_states[k], tau)
+        return self.vehicle.from_chained(z), self.vehicle.inputs_from_chained(z, seg.inputs(tau))
+
+    def sample(self, n: int = 501) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Times ``(m,)``, physical states ``(m, 6)``, inputs ``(m, 2)``; grid with breakpoints."""
+        t = self.plan.time_grid(n)
+        return t, self.states(t), self.inputs(t)
+
+    # ----------------------------------------------------------------- figures
+    @property
+    def start_pose(self) -> FloatArray:
+        """Start pose ``(x, y, th)``, shape ``(3,)``."""
+        return self.vehicle.from_chained(self.plan.start)[:3]
+
+    @property
+    def goal_state(self) -> FloatArray:
+        """Physical goal state: the planner's ``meta["goal"]`` or the final state, ``(6,)``."""
+        goal = (self.plan.meta or {}).get("goal")
+        z = self.plan.final_state if goal is None else np.asarray(goal, dtype=np.float64)
+        return self.vehicle.from_chained(z)
+
+    @property
+    def goal_pose(self) -> FloatArray:
+        """Goal pose ``(x, y, th)``, shape ``(3,)``."""
+        return self.goal_state[:3]
+
+    @property
+    def final_state(self) -> FloatArray:
+        """Exact physical state at the final time, shape ``(6,)``."""
+        return self.vehicle.from_chained(self.plan.final_state)
+
+    @cached_property
+    def _input_peaks(self) -> tuple[FloatArray, FloatArray]:
+        return segment_peaks(lambda k, tau: self.on_segment(k, tau)[1], self.plan, 2)
+
+    def peak_inputs(self) -> FloatArray:
+        """``(max abs(f1), max abs(f2))`` over the trajectory in the vehicle's units, ``(2,)``."""
+        return self._input_peaks[0].copy()
+
+    def peak_input_times(self) -> FloatArray:
+        """Times (s) of :meth:`peak_inputs`, shape ``(2,)``."""
+        return self._input_peaks[1].copy()
+
+    @cached_property
+    def _angle_peak(self) -> tuple[FloatArray, FloatArray]:
+        return segment_peaks(lambda k, tau: self.on_segment(k, tau)[0][..., 2:3], self.plan, 1)
+
+    def peak_angle(self) -> tuple[float, float]:
+        """Largest ``abs(th)`` in rad and the time (s) it occurs."""
+        value, when = self._angle_peak
+        return float(value[0]), float(when[0])
+
+    def summary(self) -> dict[str, Any]:
+        """Poses, duration, peak inputs (with units and times) and the peak angle."""
+        peaks, times = self._input_peaks
+        angle, t_angle = self.peak_angle()
+        return {
+            "vehicle": self.vehicle.kind,
+            "start_pose": self.start_pose.tolist(),
+            "goal_pose": self.goal_pose.tolist(),
+            "duration": self.duration,
+            "peak_inputs": {
+                name: {"value": float(p), "unit": unit, "time": float(t)}
+                for name, unit, p, t in zip(
+                    self.vehicle.input_names, self.vehicle.input_units, peaks, times, strict=True
+                )
+            },
+            "peak_angle": {"value": angle, "degrees": math.degrees(angle), "time": t_angle},
+        }
+
+    # ---------------------------------------------------------------- export
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-compatible dictionary (schema in the module docstring)."""
+        return {
+            "format": TRAJECTORY_FORMAT,
+            "version": TRAJECTORY_VERSION,
+            "vehicle": {"kind": self.vehicle.kind, "params": self.vehicle.params()},
+            "max_angle": self.max_angle,
+            "plan": plan_to_dict(self.plan),
+            "summary": self.summary(),
+        }
+
+    def save(self, path: str | os.PathLike[str]) -> Path:
+        """Write :meth:`to_dict` as JSON; returns the path."""
+        target = Path(path)
+        target.write_text(json.dumps(self.to_dict(), indent=2) + "\n", encoding="utf-8")
+        return target
+
+    def csv_columns(self) -> tuple[str, ...]:
+        """Column names of :meth:`write_csv`."""
+        phys = tuple(n.replace("'", "_dot") for n in self.vehicle.state_names)
+        chained = ("z1", "z2", "z3", "z4", "z5", "z6", "u1", "u2")
+        return ("t", *phys, *self.vehicle.input_names, *chained)
+
+    def write_csv(
+        self, path: str | os.PathLike[str], *, t: ArrayLike | None = None, n: int = 501
+    ) -> Path:
+        """Write physical and chained time series (columns :meth:`csv_columns`) to CSV.
+
+        Parameters
+        ----------
+        path : path-like
+        t : array_like, shape (m,), optional
+            Times in s; by default about ``n`` times including every breakpoint.
+        n : int
+            Approximate number of rows when ``t`` is not given.
+        """
+        times = self.plan.time_grid(n) if t is None else np.asarray(t, dtype=np.float64).ravel()
+        z, u = self.plan.states(times), self.plan.inputs(times)
+        table = np.column_stack(
+            [
+                times,
+                self.vehicle.from_chained(z),
+                self.vehicle.inputs_from_chained(z, u),
+                z,
+                u,
+            ]
+        )
+        target = Path(path)
+        header = ",".join(self.csv_columns())
+        np.savetxt(target, table, delimiter=",", header=header, comments="", fmt="%.17g")
+        return target
+
+    def __repr__(self) -> str:
+        return (
+            f"VehicleTrajectory({self.vehicle!r}, start_pose={self.start_pose.tolist()}, "
+            f"goal_pose={self.goal_pose.tolist()}, duration={self.duration:g} s, "
+            f"{len(self.plan)} segments)"
+        )
+
+
+def trajectory_from_dict(data: Any) -> VehicleTrajectory:
+    """Rebuild a trajectory from :meth:`VehicleTrajectory.to_dict` output.
+
+    Raises
+    ------
+    PlanFormatError
+        For another format, an unsupported version or missing keys.
+    """
+    from .registry import get_vehicle
+
+    if not isinstance(data, dict) or data.get("format") != TRAJECTORY_FORMAT:
+        raise PlanFormatError(f"not a {TRAJECTORY_FORMAT!r} file (its 'format' key differs)")
+    if data.get("version") != TRAJECTORY_VERSION:
+        raise PlanFormatError(
+            f"unsupported vehicle trajectory version {data.get('version')!r}; this chainedform "
+            f"reads version {TRAJECTORY_VERSION}"
+        )
+    try:
+        vehicle = get_vehicle(data["vehicle"]["kind"], **data["vehicle"].get("params", {}))
+        return VehicleTrajectory(vehicle, plan_from_dict(data["plan"]), float(data["max_angle"]))
+    except KeyError as exc:
+        raise PlanFormatError(f"vehicle trajectory lacks the key {exc.args[0]!r}") from None
+
+
+def load_trajectory(path: str | os.PathLike[str]) -> VehicleTrajectory:
+    """Read a trajectory written by :meth:`VehicleTrajectory.save`."""
+    text = Path(path).read_text(encoding="utf-8")
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise PlanFormatError(f"{path}: not valid JSON ({exc})") from exc
+    return trajectory_from_dict(data)
