@@ -20,7 +20,13 @@ def as_float_array(value: ArrayLike, name: str) -> FloatArray:
         arr = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:
         raise TypeError(f"{name} must be an array of real numbers, got {value!r}") from exc
-    if not np.all(np.isfinite(arr)):
+    # For a handful of numbers (the scalar planning hot path) Python's check is faster.
+    finite = (
+        all(map(math.isfinite, arr.ravel().tolist()))
+        if arr.size <= 16
+        else (bool(np.isfinite(arr).all()))
+    )
+    if not finite:
         raise ValueError(f"{name} must contain only finite numbers (no NaN or inf), got {value!r}")
     return arr
 

@@ -53,24 +53,30 @@ class Plan:
     meta: dict[str, Any] | None = None
 
     def __post_init__(self) -> None:
-        start = as_float_array(self.start, "start")
+        try:
+            start = np.array(self.start, dtype=np.float64)  # a private, read-only copy
+        except (TypeError, ValueError):
+            start = as_float_array(self.start, "start")  # raises the readable error
         if start.shape != (6,):
             raise ValueError(f"start must have shape (6,), got {start.shape}")
-        start = start.copy()
+        if not all(map(math.isfinite, start.tolist())):  # faster than numpy for 6 numbers
+            raise ValueError(f"start must contain only finite numbers, got {start.tolist()}")
         start.setflags(write=False)
         object.__setattr__(self, "start", start)
         segments = tuple(self.segments)
         object.__setattr__(self, "segments", segments)
         if segments:
             object.__setattr__(self, "t0", float(segments[0].start))
-            scale = max(1.0, abs(segments[-1].end))
+            slack = TIME_RTOL * max(1.0, abs(segments[-1].end))
+            previous_end = segments[0].end
             for k in range(1, len(segments)):
-                gap = segments[k].start - segments[k - 1].end
-                if abs(gap) > TIME_RTOL * scale:
+                seg = segments[k]
+                if abs(seg.start - previous_end) > slack:
                     raise ValueError(
                         f"segments must be contiguous: segment {k} starts at "
-                        f"{segments[k].start!r} but segment {k - 1} ends at {segments[k - 1].end!r}"
+                        f"{seg.start!r} but segment {k - 1} ends at {previous_end!r}"
                     )
+                previous_end = seg.end
         elif not math.isfinite(self.t0):
             raise ValueError(f"t0 must be finite, got {self.t0!r}")
 

@@ -155,6 +155,15 @@ def single_input_flow(
     return np.moveaxis(out, 0, -1)
 
 
+def _real(name: str, value: object) -> float:
+    if isinstance(value, bool):
+        raise TypeError(f"Phase.{name} must be a real number, got {value!r}")
+    try:
+        return float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise TypeError(f"Phase.{name} must be a real number, got {value!r}") from None
+
+
 _CHECKED_PROFILE_TYPES: set[type] = {Sinusoid}
 
 
@@ -194,19 +203,23 @@ class Phase:
     def __post_init__(self) -> None:
         if self.input not in (1, 2) or isinstance(self.input, bool):
             raise ValueError(f"Phase.input must be 1 or 2, got {self.input!r}")
-        for name in ("start", "duration", "displacement"):
-            value = getattr(self, name)
-            if not isinstance(value, float):
-                try:
-                    value = float(value)
-                except (TypeError, ValueError):
-                    raise TypeError(f"Phase.{name} must be a real number, got {value!r}") from None
-                object.__setattr__(self, name, value)
-            if not math.isfinite(value):
-                raise ValueError(f"Phase.{name} must be finite, got {value!r}")
-        if self.duration <= 0.0:
+        # Inline checks: a phase is built on every planning call (hot path).
+        start, duration, displacement = self.start, self.duration, self.displacement
+        if type(start) is not float or type(duration) is not float or (
+            type(displacement) is not float
+        ):
+            start = _real("start", start)
+            duration = _real("duration", duration)
+            displacement = _real("displacement", displacement)
+            object.__setattr__(self, "start", start)
+            object.__setattr__(self, "duration", duration)
+            object.__setattr__(self, "displacement", displacement)
+        if not (math.isfinite(start) and math.isfinite(displacement)):
+            name = "start" if not math.isfinite(start) else "displacement"
+            raise ValueError(f"Phase.{name} must be finite, got {getattr(self, name)!r}")
+        if not (duration > 0.0 and math.isfinite(duration)):
             raise ValueError(
-                f"Phase.duration must be positive, got {self.duration!r}; "
+                f"Phase.duration must be positive and finite, got {duration!r}; "
                 "drop phases that have nothing to do instead"
             )
         _check_profile(self.profile)
