@@ -91,8 +91,12 @@ def main() -> None:
         ("batch plans/s, N = 1e5", f"{r5:.3g}", ">= 1e7", r5 >= 1e7),
         ("batch plans/s, N = 1e6", f"{r6:.3g}", ">= 1e7", r6 >= 1e7),
         ("exact state rows/s, one plan, 1e6 times", f"{rows_one:.3g}", ">= 1e7", rows_one >= 1e7),
-        ("exact state rows/s, batch 1e4 x 100 times", f"{rows_batch:.3g}", ">= 1e7",
-         rows_batch >= 1e7),
+        (
+            "exact state rows/s, batch 1e4 x 100 times",
+            f"{rows_batch:.3g}",
+            ">= 1e7",
+            rows_batch >= 1e7,
+        ),
         ("peak memory, batch of 1e6 (+ end states)", f"{mem:.0f} MB", "<= 300 MB", mem <= 300),
     ]
     lines = [

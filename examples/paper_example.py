@@ -16,8 +16,10 @@ out.mkdir(exist_ok=True)
 plan = cf.plan([3, 0.5, 1], [0, 0, 0], method="state_switching", switch_value=1.0)
 print(plan)
 for seg in plan.segments:
-    print(f"  u{seg.input}: t = {seg.start:g}..{seg.end:g} s, D = {seg.displacement:+g}, "
-          f"a = {seg.amplitude:+.6f}")
+    print(
+        f"  u{seg.input}: t = {seg.start:g}..{seg.end:g} s, D = {seg.displacement:+g}, "
+        f"a = {seg.amplitude:+.6f}"
+    )
 print(f"energy {plan.energy():.6f} (paper: 2 pi^2 * 6.25 = {2 * np.pi**2 * 6.25:.6f})")
 
 sim = cf.simulate(plan)

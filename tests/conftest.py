@@ -9,7 +9,7 @@ import matplotlib
 matplotlib.use("Agg")
 os.environ.setdefault("MPLBACKEND", "Agg")
 
-from hypothesis import HealthCheck, settings  # noqa: E402
+from hypothesis import HealthCheck, settings
 
 # "ci" keeps the suite within its time budget on 2 cores; "thorough" for local campaigns.
 settings.register_profile(

@@ -27,7 +27,9 @@ def test_reproduce_prints_the_table_and_writes_the_figure(
     capsys: pytest.CaptureFixture[str], tmp_path: Path
 ) -> None:
     fig = tmp_path / "paper.png"
-    code, out, _ = run(capsys, "reproduce", "--out", str(fig), "--path-out", str(tmp_path / "p.png"))
+    code, out, _ = run(
+        capsys, "reproduce", "--out", str(fig), "--path-out", str(tmp_path / "p.png")
+    )
     assert code == 0
     assert "MISMATCH" not in out and "all 29 values match the paper" in out
     for text in ("a1 (on u2)", "xi3(t=2)", "energy", "final error", "123.370055"):
@@ -38,13 +40,31 @@ def test_reproduce_prints_the_table_and_writes_the_figure(
 def test_plan_prints_phases_and_exports(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     files = {k: tmp_path / f"p.{k}" for k in ("json", "csv", "png")}
     code, out, _ = run(
-        capsys, "plan", "--start", "3,0.5,1", "--goal", "0,0,0", "--json", str(files["json"]),
-        "--csv", str(files["csv"]), "--plot", str(files["png"]),
+        capsys,
+        "plan",
+        "--start",
+        "3,0.5,1",
+        "--goal",
+        "0,0,0",
+        "--json",
+        str(files["json"]),
+        "--csv",
+        str(files["csv"]),
+        "--plot",
+        str(files["png"]),
     )
     assert code == 0
     lines = out.splitlines()
-    assert lines[0].split() == ["step", "input", "start", "[s]", "duration", "[s]",
-                                "displacement", "amplitude"]
+    assert lines[0].split() == [
+        "step",
+        "input",
+        "start",
+        "[s]",
+        "duration",
+        "[s]",
+        "displacement",
+        "amplitude",
+    ]
     assert lines[2].split()[:5] == ["1", "u2", "0", "1", "0.5"]
     assert "end error (closed form) 0.000e+00" in out
     assert all(f.exists() for f in files.values())
@@ -53,8 +73,18 @@ def test_plan_prints_phases_and_exports(capsys: pytest.CaptureFixture[str], tmp_
 
 
 def test_plan_options_and_negative_numbers(capsys: pytest.CaptureFixture[str]) -> None:
-    code, out, _ = run(capsys, "plan", "--start", "-1,-2,-3", "--goal", "1,2,3,0,0,0",
-                       "--switch-value", "-0.5", "--phase-duration", "2")
+    code, out, _ = run(
+        capsys,
+        "plan",
+        "--start",
+        "-1,-2,-3",
+        "--goal",
+        "1,2,3,0,0,0",
+        "--switch-value",
+        "-0.5",
+        "--phase-duration",
+        "2",
+    )
     assert code == 0, out
     assert "duration 10 s" in out
 
@@ -95,8 +125,10 @@ def test_bad_input_is_one_line_and_exit_2(
     ("content", "match"),
     [
         ("{oops", "not valid JSON"),
-        (json.dumps({"format": "chainedform.plan", "version": 99, "start": [], "phases": []}),
-         "unsupported plan version 99"),
+        (
+            json.dumps({"format": "chainedform.plan", "version": 99, "start": [], "phases": []}),
+            "unsupported plan version 99",
+        ),
         (json.dumps({"format": "x"}), "not a chainedform plan"),
     ],
 )
@@ -115,7 +147,9 @@ def test_console_script_exit_code(tmp_path: Path) -> None:
     for command in ([str(script)], [sys.executable, "-m", "chainedform"]):
         proc = subprocess.run(
             [*command, "plan", "--start", "1,inf,0", "--goal", "0,0,0"],
-            capture_output=True, text=True, check=False,
+            capture_output=True,
+            text=True,
+            check=False,
         )
         assert proc.returncode == 2, proc.stderr
         assert proc.stderr.count("\n") == 1 and "finite" in proc.stderr

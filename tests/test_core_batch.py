@@ -35,7 +35,10 @@ def test_batch_equals_scalar(problems: tuple[np.ndarray, np.ndarray]) -> None:
         assert len(from_batch) == len(single)
         for a, b in zip(from_batch.segments, single.segments, strict=True):
             assert (a.input, a.start, a.duration, a.displacement) == (
-                b.input, b.start, b.duration, b.displacement
+                b.input,
+                b.start,
+                b.duration,
+                b.displacement,
             )
         ti = t[t <= single.duration]
         np.testing.assert_allclose(states[i, : ti.size], single.states(ti), rtol=0, atol=1e-12)

@@ -52,9 +52,7 @@ def test_equilibrium() -> None:
     np.testing.assert_array_equal(m.equilibrium([1, 2, 3]), [1, 2, 3, 0, 0, 0])
 
 
-@pytest.mark.parametrize(
-    ("kwargs", "match"), [({"order": 0}, "order"), ({"length": 2}, "length")]
-)
+@pytest.mark.parametrize(("kwargs", "match"), [({"order": 0}, "order"), ({"length": 2}, "length")])
 def test_bad_model(kwargs: dict[str, int], match: str) -> None:
     with pytest.raises(ValueError, match=match):
         cf.ChainedForm(**kwargs)

@@ -34,7 +34,7 @@ def test_time_series_on_given_axes() -> None:
 
 
 def test_path_plot() -> None:
-    fig, ax = plt.subplots()
+    _, ax = plt.subplots()
     art = cf.plot_path(cf.paper_example(), ax=ax)
     assert art["axes"] is ax
     assert len(art["path"].get_segments()) > 100

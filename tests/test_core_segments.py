@@ -137,6 +137,8 @@ def test_polynomial_segment_flow_energy_and_peak() -> None:
     )
     assert plan.energy() == pytest.approx(energy, rel=1e-11)
     grid = np.linspace(0, 2, 200001)
-    np.testing.assert_allclose(seg.peak_inputs(), np.max(np.abs(seg.inputs(grid)), axis=0), rtol=1e-8)
+    np.testing.assert_allclose(
+        seg.peak_inputs(), np.max(np.abs(seg.inputs(grid)), axis=0), rtol=1e-8
+    )
     again = cf.plan_from_dict(cf.plan_to_dict(plan))
     np.testing.assert_array_equal(again.states(sim.t), plan.states(sim.t))
