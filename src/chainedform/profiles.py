@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any, Protocol, runtime_checkable
+from typing import Any, ClassVar, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -29,6 +29,8 @@ from numpy.typing import ArrayLike
 from ._validation import FloatArray, positive_float
 
 __all__ = [
+    "BangBang",
+    "MinimumEnergy",
     "Profile",
     "Sinusoid",
     "available_profiles",
@@ -132,6 +134,107 @@ class Sinusoid:
         return {}
 
 
+@dataclass(frozen=True)
+class MinimumEnergy:
+    """The minimum-energy rest-to-rest profile (cubic position, linear input).
+
+    ``p(s) = 3 s**2 - 2 s**3``, so the input ``u(tau) = 6 D (1 - 2 tau / T) / T**2``
+    is linear in time; among all rest-to-rest motions of a double integrator by
+    ``D`` in time ``T`` it has the least ``integral u**2``. Energy coefficient
+    ``12``, peak coefficient ``6`` (at both ends), amplitude ``6 D`` (the input at
+    ``tau = 0`` times ``T**2``).
+    """
+
+    @property
+    def name(self) -> str:
+        return "min_energy"
+
+    @property
+    def energy_coefficient(self) -> float:
+        return 12.0
+
+    @property
+    def peak_coefficient(self) -> float:
+        return 6.0
+
+    def position(self, s: ArrayLike) -> FloatArray:
+        s = np.asarray(s, dtype=np.float64)
+        return s * s * (3.0 - 2.0 * s)
+
+    def velocity(self, s: ArrayLike) -> FloatArray:
+        s = np.asarray(s, dtype=np.float64)
+        return 6.0 * s * (1.0 - s)
+
+    def acceleration(self, s: ArrayLike) -> FloatArray:
+        s = np.asarray(s, dtype=np.float64)
+        return 6.0 - 12.0 * s
+
+    def integral(self, s: ArrayLike) -> FloatArray:
+        s = np.asarray(s, dtype=np.float64)
+        return s**3 * (1.0 - 0.5 * s)
+
+    def amplitude(self, displacement: float) -> float:
+        """``6 D``: the input is ``(6 D / T**2) (1 - 2 tau / T)``."""
+        return 6.0 * displacement
+
+    def params(self) -> dict[str, Any]:
+        return {}
+
+
+@dataclass(frozen=True)
+class BangBang:
+    """The minimum-time rest-to-rest profile under ``abs(u) <= U`` (bang-bang).
+
+    ``p''(s) = 4`` on ``[0, 1/2)`` and ``-4`` on ``[1/2, 1]``: full acceleration,
+    then full braking, so the input is ``+-4 D / T**2``. Position
+    ``p = 2 s**2`` then ``1 - 2 (1 - s)**2``. Energy coefficient ``16``, peak
+    coefficient ``4``, so the shortest phase under ``abs(u) <= U`` lasts
+    ``2 sqrt(abs(D) / U)``, the time-optimal value. The input jumps at
+    ``s = 1/2`` (:attr:`discontinuities`), where the simulator restarts.
+    Amplitude ``4 D`` (the input during the first half times ``T**2``).
+    """
+
+    #: Normalised times where ``p''`` jumps.
+    discontinuities: ClassVar[tuple[float, ...]] = (0.5,)
+
+    @property
+    def name(self) -> str:
+        return "bang_bang"
+
+    @property
+    def energy_coefficient(self) -> float:
+        return 16.0
+
+    @property
+    def peak_coefficient(self) -> float:
+        return 4.0
+
+    def position(self, s: ArrayLike) -> FloatArray:
+        s = np.asarray(s, dtype=np.float64)
+        r = 1.0 - s
+        return np.where(s < 0.5, 2.0 * s * s, 1.0 - 2.0 * r * r)
+
+    def velocity(self, s: ArrayLike) -> FloatArray:
+        s = np.asarray(s, dtype=np.float64)
+        return np.where(s < 0.5, 4.0 * s, 4.0 * (1.0 - s))
+
+    def acceleration(self, s: ArrayLike) -> FloatArray:
+        s = np.asarray(s, dtype=np.float64)
+        return np.where(s < 0.5, 4.0, -4.0)
+
+    def integral(self, s: ArrayLike) -> FloatArray:
+        s = np.asarray(s, dtype=np.float64)
+        r = 1.0 - s
+        return np.where(s < 0.5, 2.0 * s**3 / 3.0, s - 0.5 + 2.0 * r**3 / 3.0)
+
+    def amplitude(self, displacement: float) -> float:
+        """``4 D``: the input is ``+4 D / T**2`` then ``-4 D / T**2``."""
+        return 4.0 * displacement
+
+    def params(self) -> dict[str, Any]:
+        return {}
+
+
 _REGISTRY: dict[str, Callable[..., Profile]] = {}
 
 
@@ -204,3 +307,5 @@ def min_duration(profile: Profile | str, displacement: float, max_input: float) 
 
 
 register_profile("sinusoid", Sinusoid)
+register_profile("min_energy", MinimumEnergy)
+register_profile("bang_bang", BangBang)

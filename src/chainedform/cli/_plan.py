@@ -23,7 +23,8 @@ def register(sub: Any) -> None:
         "--start",
         required=True,
         type=number_list("--start", (3, 6)),
-        help="start: xi1,xi2,xi3 (or six numbers with zero velocities)",
+        help="start: xi1,xi2,xi3, or six numbers xi1,xi2,xi3,xi1',xi2',xi3' (moving starts "
+        "need a sequence other than 'paper')",
     )
     p.add_argument(
         "--goal",
@@ -44,6 +45,38 @@ def register(sub: Any) -> None:
         default=None,
         help="duration of each phase in s (state switching; default 1)",
     )
+    p.add_argument(
+        "--profile",
+        default=None,
+        help="rest-to-rest profile of every phase: sinusoid (default), min_energy, bang_bang",
+    )
+    p.add_argument(
+        "--sequence",
+        default=None,
+        help="state switching: paper (default), two_level, four_phase, three_phase",
+    )
+    p.add_argument(
+        "--objective",
+        default=None,
+        help="state switching: energy or peak (with --total-duration), time (with --max-input)",
+    )
+    p.add_argument(
+        "--total-duration", type=float, default=None, help="total duration in s to split optimally"
+    )
+    p.add_argument(
+        "--max-input",
+        type=number_list("--max-input", (1, 2)),
+        default=None,
+        help="input bounds U1,U2 on |u1|, |u2| (one number for both)",
+    )
+    p.add_argument(
+        "--max-abs-xi2", type=float, default=None, help="bound on |xi2| along the whole plan"
+    )
+    p.add_argument(
+        "--optimal-switch-value",
+        action="store_true",
+        help="paper sequence: choose the switching level for the objective (switch_value=optimal)",
+    )
     p.add_argument("--json", default=None, help="write the plan to this JSON file")
     p.add_argument("--csv", default=None, help="write the exact time series to this CSV file")
     p.add_argument("--plot", default=None, help="write the time-series figure to this file")
@@ -57,6 +90,17 @@ def planner_options(args: argparse.Namespace) -> dict[str, Any]:
         options["switch_value"] = args.switch_value
     if args.phase_duration is not None:
         options["phase_duration"] = args.phase_duration
+    if getattr(args, "optimal_switch_value", False):
+        if args.switch_value is not None:
+            raise ValueError("give --switch-value or --optimal-switch-value, not both")
+        options["switch_value"] = "optimal"
+    for key in ("profile", "sequence", "objective", "total_duration", "max_abs_xi2"):
+        value = getattr(args, key, None)
+        if value is not None:
+            options[key] = value
+    bounds = getattr(args, "max_input", None)
+    if bounds is not None:
+        options["max_input"] = tuple(bounds) if len(bounds) == 2 else float(bounds[0])
     return options
 
 
@@ -95,6 +139,13 @@ def run(args: argparse.Namespace) -> int:
         f"duration {plan.duration:.10g} s, energy {plan.energy():.10g}, "
         f"peak |u1| {peaks[0]:.10g}, peak |u2| {peaks[1]:.10g}"
     )
+    meta = plan.meta or {}
+    if "levels" in meta:
+        s1, s2 = meta["levels"]
+        print(
+            f"sequence {meta.get('sequence')}, objective {meta.get('objective')}, "
+            f"profile {meta.get('profile')}, levels of xi2 {s1:.10g}, {s2:.10g}"
+        )
     print(f"end error (closed form) {err:.3e}")
     if args.json:
         save_plan(plan, args.json)

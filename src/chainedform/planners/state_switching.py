@@ -18,6 +18,13 @@ While ``u2 = 0`` at ``xi2 = c`` from rest, ``xi3 - c xi1`` is constant, which
 is why step 2 moves ``xi3`` by ``c`` times ``xi1``'s displacement; at ``xi2 = 0``
 step 4 leaves ``xi3`` alone. Steps whose displacement is exactly zero are
 dropped (the paper's example has four).
+
+Beyond the paper (``docs/state_switching.md``): ``sequence=`` selects the
+two-level family (free levels, fewer phases), ``objective=`` with
+``total_duration=`` or ``max_input=`` chooses the levels and the time split
+(energy, peak input, minimum time), ``max_abs_xi2=`` bounds ``abs(xi2)``, and the
+non-paper sequences plan from any start state (velocities allowed) by braking
+first with exact segments.
 """
 
 from __future__ import annotations
@@ -27,14 +34,24 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._validation import equilibrium_positions, nonzero_float, positive_float
+from .._validation import as_float_array, equilibrium_positions, nonzero_float, positive_float
 from ..batch import BatchPlan
+from ..errors import InfeasibleError, NotAtRestError
 from ..plans import Plan
 from ..profiles import Profile, get_profile
 from ..segments import Phase
 from ._registry import register_method
+from ._switching_options import OBJECTIVES, SEQUENCES, SwitchingOptions, resolve_options
+from ._two_level import BOUND_RTOL, optimised_plan
 
-__all__ = ["STEP_INPUTS", "state_switching", "state_switching_batch", "step_displacements"]
+__all__ = [
+    "OBJECTIVES",
+    "SEQUENCES",
+    "STEP_INPUTS",
+    "state_switching",
+    "state_switching_batch",
+    "step_displacements",
+]
 
 #: Moving input of each of the five steps.
 STEP_INPUTS = (2, 1, 2, 1, 2)
@@ -69,7 +86,7 @@ def step_displacements(start: ArrayLike, goal: ArrayLike, switch_value: float) -
 
 
 def _options(
-    switch_value: float, phase_duration: float, profile: Profile | str
+    switch_value: Any, phase_duration: Any, profile: Profile | str
 ) -> tuple[float, float, Profile]:
     return (
         nonzero_float(switch_value, "switch_value"),
@@ -78,45 +95,9 @@ def _options(
     )
 
 
-def state_switching(
-    start: ArrayLike,
-    goal: ArrayLike,
-    *,
-    switch_value: float = 1.0,
-    phase_duration: float = 1.0,
-    profile: Profile | str = "sinusoid",
-) -> Plan:
-    """The paper's five-step state-switching plan between two equilibria.
-
-    Parameters
-    ----------
-    start, goal : array_like, shape (3,) or (6,)
-        Positions ``(xi1, xi2, xi3)``, or full states whose velocities are zero.
-    switch_value : float, default 1.0
-        Level ``c != 0`` of ``xi2`` during step 2.
-    phase_duration : float, default 1.0
-        Duration of every step in s.
-    profile : Profile or str, default "sinusoid"
-        Rest-to-rest profile of every step.
-
-    Returns
-    -------
-    Plan
-        Up to five :class:`~chainedform.segments.Phase` segments starting at t = 0.
-
-    Raises
-    ------
-    NotAtRestError
-        If a 6-vector has non-zero velocities.
-    ValueError, TypeError
-        For non-finite numbers, wrong shapes, ``switch_value = 0`` or a
-        non-positive ``phase_duration``.
-    """
-    c, dur, prof = _options(switch_value, phase_duration, profile)
-    p0 = equilibrium_positions(start, "start")
-    pf = equilibrium_positions(goal, "goal")
-    if p0.ndim != 1 or pf.ndim != 1:
-        raise ValueError("start and goal must be single equilibria here; use plan() for batches")
+def _paper_plan(
+    p0: np.ndarray, pf: np.ndarray, c: float, dur: float, prof: Profile
+) -> tuple[Phase, ...]:
     x1, x2, x3 = float(p0[0]), float(p0[1]), float(p0[2])
     g1, g2, g3 = float(pf[0]), float(pf[1]), float(pf[2])
     d3 = (g3 - x3) / c
@@ -127,22 +108,172 @@ def state_switching(
         if disp != 0.0:
             segments.append(Phase(moving, t, dur, disp, prof))
             t += dur
-    meta: dict[str, Any] = {
-        "method": "state_switching",
-        "switch_value": c,
-        "phase_duration": dur,
-        "goal": [g1, g2, g3, 0.0, 0.0, 0.0],
-    }
-    return Plan(np.array([x1, x2, x3, 0.0, 0.0, 0.0]), tuple(segments), meta=meta)
+    return tuple(segments)
+
+
+def _start_state(start: ArrayLike, sequence: str) -> np.ndarray:
+    """The start as a 6-vector; moving starts only for the non-paper sequences."""
+    if sequence == "paper":
+        try:
+            p0 = equilibrium_positions(start, "start")
+        except NotAtRestError as exc:
+            raise NotAtRestError(
+                f"{exc}; the paper's sequence plans between equilibria, sequence='two_level' "
+                "(or 'four_phase', 'three_phase') plans from moving states"
+            ) from None
+        z0 = np.zeros(6)
+        if p0.ndim != 1:
+            raise ValueError(
+                "start and goal must be single equilibria here; use plan() for batches"
+            )
+        z0[:3] = p0
+        return z0
+    arr = as_float_array(start, "start")
+    if arr.shape == (3,):
+        return np.concatenate([arr, np.zeros(3)])
+    if arr.shape != (6,):
+        raise ValueError(
+            f"start must have shape (3,) (positions) or (6,) (a full state), got shape {arr.shape}"
+        )
+    return arr.copy()
+
+
+def state_switching(
+    start: ArrayLike,
+    goal: ArrayLike,
+    *,
+    switch_value: float | str | None = None,
+    phase_duration: float | None = None,
+    profile: Profile | str = "sinusoid",
+    sequence: str = "paper",
+    objective: str | None = None,
+    total_duration: float | None = None,
+    max_input: float | tuple[float, float] | None = None,
+    max_abs_xi2: float | None = None,
+) -> Plan:
+    """State-switching plan: the paper's five steps, or an optimised member of its family.
+
+    With the defaults this is exactly the paper's basic maneuver (five steps,
+    ``xi2`` switched to ``c = 1`` then 0, every step 1 s, sinusoidal profile).
+
+    Parameters
+    ----------
+    start : array_like, shape (3,) or (6,)
+        Positions ``(xi1, xi2, xi3)``, or a full state. The paper's sequence needs
+        zero velocities; the other sequences accept any state (they brake first).
+    goal : array_like, shape (3,) or (6,)
+        An equilibrium: positions, or a full state with zero velocities.
+    switch_value : float or "optimal", default 1.0
+        Paper sequence only: level ``c != 0`` of ``xi2`` during step 2; ``"optimal"``
+        chooses it for the objective.
+    phase_duration : float, optional
+        Equal duration (s) of every phase (default 1 s when no objective is set).
+        Excludes ``total_duration``.
+    profile : Profile or str, default "sinusoid"
+        Rest-to-rest profile of every phase (``"sinusoid"``, ``"min_energy"``,
+        ``"bang_bang"`` or a registered one).
+    sequence : {"paper", "two_level", "four_phase", "three_phase"}
+        ``"paper"``: levels ``(c, 0)``; ``"two_level"``: both levels free (the best
+        member of the family); ``"four_phase"``: one level at ``xi2_0`` or ``xi2_f``,
+        one free; ``"three_phase"``: levels ``xi2_0`` and ``xi2_f`` (they must differ).
+    objective : {"energy", "peak", "time"}, optional
+        ``"energy"``/``"peak"`` over ``total_duration``: least ``integral (u1**2 + u2**2)``
+        / least ``max(abs(u1)/U1, abs(u2)/U2)`` (``U = max_input`` or ``(1, 1)``);
+        ``"time"``: the shortest plan under ``max_input``. Defaults to ``"energy"``
+        when ``total_duration`` is given, ``"time"`` when only ``max_input`` is given,
+        otherwise equal phases.
+    total_duration : float, optional
+        Total duration ``T`` in s (energy and peak objectives).
+    max_input : float or (float, float), optional
+        Bounds ``(U1, U2)`` on ``abs(u1)``, ``abs(u2)``; every plan returned respects them.
+    max_abs_xi2 : float, optional
+        Bound ``b`` on ``abs(xi2)`` along the whole plan (``b = tan`` of the largest
+        allowed angle for the vehicles).
+
+    Returns
+    -------
+    Plan
+        Segments starting at t = 0: :class:`~chainedform.segments.Phase` (and, for a
+        moving start, constant-input :class:`~chainedform.PolynomialSegment` pieces).
+        ``meta`` holds the method, the options, the levels and the goal.
+
+    Raises
+    ------
+    NotAtRestError
+        If the goal moves, or the start moves with the paper's sequence.
+    InfeasibleError
+        If the bounds cannot be met; the message gives the smallest bound or
+        duration that works.
+    ValueError, TypeError
+        For bad numbers, shapes, option values or combinations.
+    """
+    opts = resolve_options(
+        sequence=sequence,
+        objective=objective,
+        profile=profile,
+        switch_value=switch_value,
+        phase_duration=phase_duration,
+        total_duration=total_duration,
+        max_input=max_input,
+        max_abs_xi2=max_abs_xi2,
+    )
+    z0 = _start_state(start, opts.sequence)
+    pf = equilibrium_positions(goal, "goal")
+    if pf.ndim != 1:
+        raise ValueError("start and goal must be single equilibria here; use plan() for batches")
+    goal_state = [float(pf[0]), float(pf[1]), float(pf[2]), 0.0, 0.0, 0.0]
+    if opts.is_paper_default:
+        assert isinstance(opts.switch_value, float) and opts.phase_duration is not None
+        if opts.max_abs_xi2 is not None:
+            need = max(abs(opts.switch_value), abs(float(z0[1])), abs(float(pf[1])))
+            if need > opts.max_abs_xi2:
+                raise InfeasibleError(
+                    f"max_abs_xi2={opts.max_abs_xi2!r} is too small for the paper's sequence "
+                    f"with switch_value={opts.switch_value!r}: xi2 reaches {need!r}; the "
+                    f"smallest bound that works is max_abs_xi2={need!r}"
+                )
+        segments = _paper_plan(z0[:3], pf, opts.switch_value, opts.phase_duration, opts.profile)
+        meta: dict[str, Any] = {
+            "method": "state_switching",
+            "switch_value": opts.switch_value,
+            "phase_duration": opts.phase_duration,
+            "goal": goal_state,
+        }
+        if opts.profile.name != "sinusoid":
+            meta["profile"] = opts.profile.name
+        if opts.max_abs_xi2 is not None:
+            meta["max_abs_xi2"] = opts.max_abs_xi2
+        return Plan(z0, segments, meta=meta)
+    segs, levels = optimised_plan(opts, z0, pf)
+    meta = {"method": "state_switching", **opts.meta(), "goal": goal_state}
+    meta["levels"] = [levels.s1, levels.s2]
+    if opts.sequence == "paper":
+        meta["switch_value"] = levels.s1
+    plan = Plan(z0, tuple(segs), meta=meta)
+    _check_bounds(plan, opts)
+    return plan
+
+
+def _check_bounds(plan: Plan, opts: SwitchingOptions) -> None:
+    """Defensive: the exact peaks respect ``max_input`` (rounding slack only)."""
+    if opts.max_input is not None:
+        peaks = plan.peak_inputs()
+        if np.any(peaks > np.array(opts.max_input) * (1.0 + BOUND_RTOL)):  # pragma: no cover
+            raise AssertionError(f"internal error: peaks {peaks} exceed {opts.max_input}")
 
 
 def state_switching_batch(
     start: ArrayLike,
     goal: ArrayLike,
     *,
-    switch_value: float = 1.0,
-    phase_duration: float = 1.0,
+    switch_value: float | str | None = None,
+    phase_duration: float | None = None,
     profile: Profile | str = "sinusoid",
+    sequence: str = "paper",
+    objective: str | None = None,
+    total_duration: float | None = None,
+    max_input: float | tuple[float, float] | None = None,
+    max_abs_xi2: float | None = None,
 ) -> BatchPlan:
     """Vectorised :func:`state_switching` for ``N`` problems.
 
@@ -151,13 +282,34 @@ def state_switching_batch(
     start, goal : array_like, shape (N, 3) or (N, 6); one of them may be a single equilibrium
     switch_value, phase_duration, profile
         As in :func:`state_switching`, shared by all problems.
+    sequence, objective, total_duration, max_input, max_abs_xi2
+        Only the defaults: the optimised plans differ in structure between
+        problems, so plan them one at a time.
 
     Returns
     -------
     BatchPlan
         ``batch[i]`` equals ``state_switching(start[i], goal[i], ...)``.
     """
-    c, dur, prof = _options(switch_value, phase_duration, profile)
+    extra = {
+        "sequence": sequence != "paper",
+        "objective": objective is not None,
+        "total_duration": total_duration is not None,
+        "max_input": max_input is not None,
+        "max_abs_xi2": max_abs_xi2 is not None,
+        "switch_value='optimal'": switch_value == "optimal",
+    }
+    given = [k for k, v in extra.items() if v]
+    if given:
+        raise ValueError(
+            f"batch planning covers the paper's sequence with equal phases; the option(s) "
+            f"{', '.join(given)} need one call per problem (plan(start[i], goal[i], ...))"
+        )
+    c, dur, prof = _options(
+        1.0 if switch_value is None else switch_value,
+        1.0 if phase_duration is None else phase_duration,
+        profile,
+    )
     p0 = equilibrium_positions(start, "start")
     pf = equilibrium_positions(goal, "goal")
     p0, pf = np.atleast_2d(p0), np.atleast_2d(pf)
@@ -177,7 +329,17 @@ def state_switching_batch(
 register_method(
     "state_switching",
     state_switching,
-    options={"switch_value", "phase_duration", "profile"},
+    options={
+        "switch_value",
+        "phase_duration",
+        "profile",
+        "sequence",
+        "objective",
+        "total_duration",
+        "max_input",
+        "max_abs_xi2",
+    },
     batch=state_switching_batch,
-    summary="the paper's five-step state switching (xi2 -> c, xi3, xi2 -> 0, xi1, xi2)",
+    summary="state switching: the paper's five steps, or levels/time split optimised "
+    "(sequence=, objective=, max_input=, max_abs_xi2=; any start)",
 )
