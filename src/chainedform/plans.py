@@ -80,6 +80,23 @@ class Plan:
         elif not math.isfinite(self.t0):
             raise ValueError(f"t0 must be finite, got {self.t0!r}")
 
+    @classmethod
+    def _trusted(
+        cls, start: FloatArray, segments: tuple[Segment, ...], meta: dict[str, Any] | None
+    ) -> Plan:
+        """Build without validation, for planners that made contiguous segments from t = 0.
+
+        ``start`` must be a finite float64 array of shape (6,) that nobody else holds.
+        """
+        plan = object.__new__(cls)
+        start.setflags(write=False)
+        setter = object.__setattr__
+        setter(plan, "start", start)
+        setter(plan, "segments", segments)
+        setter(plan, "t0", float(segments[0].start) if segments else 0.0)
+        setter(plan, "meta", meta)
+        return plan
+
     # ----------------------------------------------------------------- structure
     @property
     def phases(self) -> tuple[Segment, ...]:

@@ -224,6 +224,24 @@ class Phase:
             )
         _check_profile(self.profile)
 
+    @classmethod
+    def _trusted(
+        cls, moving: int, start: float, duration: float, displacement: float, profile: Profile
+    ) -> Phase:
+        """Build without validation, for planners whose values are already checked.
+
+        The caller guarantees ``moving in (1, 2)``, finite floats, ``duration > 0`` and a
+        valid profile. Planning builds several phases per call, so this is the hot path.
+        """
+        phase = object.__new__(cls)
+        setter = object.__setattr__
+        setter(phase, "input", moving)
+        setter(phase, "start", start)
+        setter(phase, "duration", duration)
+        setter(phase, "displacement", displacement)
+        setter(phase, "profile", profile)
+        return phase
+
     @property
     def kind(self) -> str:
         return "rest_to_rest"

@@ -29,6 +29,7 @@ first with exact segments.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -74,15 +75,17 @@ def step_displacements(start: ArrayLike, goal: ArrayLike, switch_value: float) -
     start = np.asarray(start, dtype=np.float64)
     goal = np.asarray(goal, dtype=np.float64)
     c = float(switch_value)
-    d3 = (goal[..., 2] - start[..., 2]) / c
     lead = np.broadcast_shapes(start.shape[:-1], goal.shape[:-1])
-    out = np.empty((*lead, 5))
-    out[..., 0] = c - start[..., 1]
-    out[..., 1] = d3
-    out[..., 2] = -c
-    out[..., 3] = goal[..., 0] - start[..., 0] - d3
-    out[..., 4] = goal[..., 1]
-    return out
+    # Step-major storage: each step's displacements are contiguous (fast to fill and read).
+    out = np.empty((5, *lead))
+    np.subtract(goal[..., 2], start[..., 2], out=out[1])
+    out[1] /= c
+    np.subtract(c, start[..., 1], out=out[0])
+    out[2] = -c
+    np.subtract(goal[..., 0], start[..., 0], out=out[3])
+    out[3] -= out[1]
+    out[4] = goal[..., 1]
+    return np.moveaxis(out, 0, -1)
 
 
 def _options(
@@ -102,11 +105,17 @@ def _paper_plan(
     g1, g2, g3 = float(pf[0]), float(pf[1]), float(pf[2])
     d3 = (g3 - x3) / c
     displacements = (c - x2, d3, -c, g1 - x1 - d3, g2)
+    if not all(map(math.isfinite, displacements)):
+        raise ValueError(
+            f"the step displacements overflow ({displacements!r}); rescale the problem or use "
+            "a larger switch_value"
+        )
     segments = []
     t = 0.0
     for moving, disp in zip(STEP_INPUTS, displacements, strict=True):
         if disp != 0.0:
-            segments.append(Phase(moving, t, dur, disp, prof))
+            # Values checked above and by the option parsing: skip re-validation (hot path).
+            segments.append(Phase._trusted(moving, t, dur, disp, prof))
             t += dur
     return tuple(segments)
 
@@ -243,7 +252,7 @@ def state_switching(
             meta["profile"] = opts.profile.name
         if opts.max_abs_xi2 is not None:
             meta["max_abs_xi2"] = opts.max_abs_xi2
-        return Plan(z0, segments, meta=meta)
+        return Plan._trusted(z0, segments, meta)
     segs, levels = optimised_plan(opts, z0, pf)
     meta = {"method": "state_switching", **opts.meta(), "goal": goal_state}
     meta["levels"] = [levels.s1, levels.s2]
@@ -319,11 +328,10 @@ def state_switching_batch(
         )
     p0, pf = np.broadcast_arrays(p0, pf)
     disp = step_displacements(p0, pf, c)
-    durations = np.where(disp != 0.0, dur, 0.0)
-    z0 = np.zeros((p0.shape[0], 6))
-    z0[:, :3] = p0
     meta = {"method": "state_switching", "switch_value": c, "phase_duration": dur}
-    return BatchPlan(z0, STEP_INPUTS, (prof,) * 5, disp, durations, meta=meta)
+    # Shared step durations: BatchPlan drops the steps whose displacement is exactly 0,
+    # as the scalar planner does.
+    return BatchPlan(p0, STEP_INPUTS, (prof,) * 5, disp, np.full(5, dur), meta=meta)
 
 
 register_method(
