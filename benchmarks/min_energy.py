@@ -1,0 +1,147 @@
+"""Minimum-energy polynomial planner against an IPOPT reference.
+
+For the paper's example (T = 4) and seeded random problems, compares the energy
+of ``method="min_energy"`` (K = 8) with the optimal-control baseline
+``method="ocp"`` (multiple shooting, N = 400 piecewise-constant intervals, IPOPT),
+taking for the reference the better of a cold IPOPT start and IPOPT warm-started
+from the polynomial plan; reports the planning time (median, p95) and failures.
+Targets (issue 4): energy within 1.01x of IPOPT on the paper's example and on
+>= 99 % of 1,000 random problems, median planning time < 1 ms, no failures.
+
+Random problems: ``xi1, xi3`` uniform in [-3, 3], ``xi2`` in [-1, 1], ``T`` in
+[2, 6] s; every fourth start moves (velocities uniform in [-0.5, 0.5]); goals
+are equilibria.
+
+Run: ``python benchmarks/min_energy.py [--problems 1000] [--ipopt-problems 1000]
+[--seed 0] [--out docs/min_energy_benchmark.md]`` (``make bench`` runs every benchmark;
+``CHAINEDFORM_BENCH_QUICK=1`` uses 100 problems).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+
+import chainedform as cf
+from chainedform.errors import SolverError
+
+PAPER_IPOPT = 3.869  # published in the issue (IPOPT, N = 400, zero guess)
+
+
+def make_problems(n: int, seed: int) -> list[tuple[np.ndarray, np.ndarray, float]]:
+    """Seeded random problems ``(start (6,), goal (6,), T)``."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for i in range(n):
+        z0, zf = np.zeros(6), np.zeros(6)
+        for z in (z0, zf):
+            z[[0, 2]] = rng.uniform(-3.0, 3.0, 2)
+            z[1] = rng.uniform(-1.0, 1.0)
+        if i % 4 == 3:
+            z0[3:] = rng.uniform(-0.5, 0.5, 3)
+        out.append((z0, zf, float(rng.uniform(2.0, 6.0))))
+    return out
+
+
+def _ipopt(z0: np.ndarray, zf: np.ndarray, T: float, warm: cf.Plan | None) -> float:
+    try:
+        p = cf.plan(z0, zf, method="ocp", total_duration=T, n_intervals=400, warm_start=warm)
+    except SolverError:
+        return float("inf")
+    return float(p.energy())
+
+
+def main() -> None:
+    quick = os.environ.get("CHAINEDFORM_BENCH_QUICK") == "1"
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--problems", type=int, default=100 if quick else 1000)
+    parser.add_argument("--ipopt-problems", type=int, default=100 if quick else 1000)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", type=Path, default=None, help="also write the table here")
+    args = parser.parse_args()
+
+    problems = make_problems(args.problems, args.seed)
+    cf.plan((3.0, 0.5, 1.0), (0.0, 0.0, 0.0), method="min_energy")  # warm the caches
+    times, plans, failures = [], [], []
+    for z0, zf, T in problems:
+        t0 = time.perf_counter()
+        try:
+            p = cf.plan(z0, zf, method="min_energy", total_duration=T)
+        except SolverError as exc:
+            failures.append(str(exc))
+            p = None
+        times.append(time.perf_counter() - t0)
+        plans.append(p)
+    end_errors = [
+        float(np.max(np.abs(p.final_state - zf)))
+        for p, (_, zf, _) in zip(plans, problems, strict=True)
+        if p is not None
+    ]
+    sim_errors = [cf.simulate(p).final_error or 0.0 for p in plans[:50] if p is not None]
+
+    paper = cf.plan((3.0, 0.5, 1.0), (0.0, 0.0, 0.0), method="min_energy", total_duration=4.0)
+    paper_cold = _ipopt(np.array([3.0, 0.5, 1, 0, 0, 0]), np.zeros(6), 4.0, None)
+    paper_warm = _ipopt(np.array([3.0, 0.5, 1, 0, 0, 0]), np.zeros(6), 4.0, paper)
+    paper_ref = min(paper_cold, paper_warm)
+
+    ratios, cold_ratios = [], []
+    n_ipopt = min(args.ipopt_problems, len(problems))
+    t_ipopt = time.perf_counter()
+    for k in range(n_ipopt):
+        z0, zf, T = problems[k]
+        p = plans[k]
+        cold = _ipopt(z0, zf, T, None)
+        warm = _ipopt(z0, zf, T, p) if p is not None else float("inf")
+        ref = min(cold, warm)
+        if p is not None and np.isfinite(ref):
+            ratios.append(p.energy() / ref)
+            cold_ratios.append(p.energy() / cold)
+        if (k + 1) % 100 == 0:
+            print(f"  IPOPT reference: {k + 1}/{n_ipopt} ({time.perf_counter() - t_ipopt:.0f} s)")
+    r = np.array(ratios)
+    ms = np.array(times) * 1e3
+    within = float(np.mean(r <= 1.01)) if r.size else float("nan")
+    lines = [
+        f"# Minimum-energy planner benchmark (seed {args.seed})",
+        "",
+        f"Machine: {platform.processor() or platform.machine()}, Python "
+        f"{platform.python_version()}, numpy {np.__version__}; K = 8, IPOPT N = 400.",
+        "",
+        "| quantity | value | target |",
+        "|---|---|---|",
+        f"| paper example energy (min_energy, K = 8) | {paper.energy():.6f} | |",
+        f"| paper example energy, IPOPT best of cold/warm | {paper_ref:.6f} "
+        f"(cold {paper_cold:.6f}) | |",
+        f"| paper example ratio to IPOPT | {paper.energy() / paper_ref:.6f} | <= 1.01 |",
+        f"| paper example ratio to the published 3.869 | {paper.energy() / PAPER_IPOPT:.6f} | |",
+        f"| random problems with an IPOPT reference | {r.size} of {n_ipopt} | |",
+        f"| share with ratio <= 1.01 | {100 * within:.1f} % | >= 99 % |",
+        f"| ratio median / max / min | {np.median(r):.6f} / {r.max():.6f} / {r.min():.6f} | |"
+        if r.size
+        else "| ratio | n/a | |",
+        f"| share where cold IPOPT is >1 % worse than min_energy | "
+        f"{100 * float(np.mean(np.array(cold_ratios) < 1 / 1.01)):.1f} % | |"
+        if cold_ratios
+        else "| cold IPOPT | n/a | |",
+        f"| planning time median / p95 ({len(ms)} problems) | "
+        f"{statistics.median(ms):.2f} ms / {np.percentile(ms, 95):.2f} ms | median < 1 ms |",
+        f"| failures (SolverError) | {len(failures)} | 0 |",
+        f"| max end error, closed form | {max(end_errors):.2e} | |",
+        f"| max end error, simulated (first {len(sim_errors)}) | {max(sim_errors):.2e} | |",
+    ]
+    text = "\n".join(lines)
+    print(text)
+    for msg in failures[:5]:
+        print("failure:", msg)
+    if args.out is not None:
+        args.out.write_text(text + "\n")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,281 @@
+"""Minimum-energy polynomial planner: end-condition maps, plans, energy, optimality."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from numpy.polynomial import legendre as leg
+from scipy.integrate import quad
+
+import chainedform as cf
+from chainedform.errors import SolverError
+from chainedform.planners import min_energy as me_module
+from chainedform.planners._bilinear import reduce_problem
+from chainedform.planners._legendre import end_condition_maps, end_state, to_power_series
+
+PAPER_START = (3.0, 0.5, 1.0)
+#: Energy of the K = 8 optimum on the paper's example (T = 4), from this planner; the
+#: published IPOPT optimum (N = 400) is 3.869, the K -> infinity limit 3.8688985.
+PAPER_ENERGY_K8 = 3.8689479119506585
+
+
+def _legendre_input(coefficients: np.ndarray, duration: float):
+    """``u(t) = T**-2 sum c_k sqrt(2k+1) P_k(2t/T - 1)`` evaluated by numpy.legendre."""
+    scaled = coefficients * np.sqrt(2.0 * np.arange(coefficients.size) + 1.0)
+
+    def u(t: float) -> float:
+        return float(leg.legval(2.0 * t / duration - 1.0, scaled)) / duration**2
+
+    return u
+
+
+@pytest.mark.parametrize("K", [3, 6, 10])
+def test_end_condition_maps_match_integration(K):
+    rng = np.random.default_rng(K)
+    maps = end_condition_maps(K)
+    for _ in range(3):
+        z0 = rng.normal(size=6)
+        a, b = rng.normal(size=K), rng.normal(size=K)
+        T = float(rng.uniform(0.5, 3.0))
+        u1, u2 = _legendre_input(a, T), _legendre_input(b, T)
+        sim = cf.simulate(
+            lambda t, u1=u1, u2=u2: np.array([u1(t), u2(t)]), z0, [0.0, T], t_span=(0.0, T)
+        )
+        # Integration at rtol 1e-11 / atol 1e-12 over O(1) states: agreement to ~1e-11.
+        np.testing.assert_allclose(end_state(maps, z0, a, b, T), sim.final_state, atol=1e-10)
+
+
+def test_moments_have_the_closed_forms():
+    maps = end_condition_maps(8)
+    # alpha = (1/2, -sqrt(3)/6, 0...), mu = (1/2, sqrt(3)/6, 0...), nu = (1/6, 0, -sqrt(5)/30, 0...)
+    np.testing.assert_allclose(maps.alpha[:2], [0.5, -math.sqrt(3) / 6], rtol=1e-15)
+    np.testing.assert_allclose(maps.mu[:2], [0.5, math.sqrt(3) / 6], rtol=1e-15)
+    np.testing.assert_allclose(maps.nu[[0, 2]], [1 / 6, -math.sqrt(5) / 30], rtol=1e-14)
+    assert np.all(maps.alpha[2:] == 0) and np.all(maps.mu[2:] == 0)
+    assert np.all(np.abs(maps.nu[[1, 3, 4, 5, 6, 7]]) < 1e-16)
+    # psi_j has Legendre degree j + 2, so M and N are banded (|j - k| <= 2 and <= 3).
+    j, k = np.indices(maps.M.shape)
+    assert np.all(np.abs(maps.M[np.abs(j - k) > 2]) < 1e-16)
+    assert np.all(np.abs(maps.N[np.abs(j - k) > 3]) < 1e-16)
+
+
+@pytest.mark.parametrize("K", [4, 8, 12])
+def test_power_series_conversion_is_accurate(K):
+    maps = end_condition_maps(K)
+    c = np.random.default_rng(0).normal(size=K)
+    s = np.linspace(0.0, 1.0, 101)
+    T = 2.0
+    power = np.polynomial.polynomial.polyval(s, to_power_series(maps, c, T))
+    ref = _legendre_input(c, T)
+    expected = np.array([ref(v * T) for v in s])
+    # Rounding bound of the power-series sum: a few eps times the largest term
+    # (integer coefficients up to 6e7 at K = 12 times abs(c)).
+    bound = 4e-16 * np.abs(maps.to_power).max() * np.abs(c).sum() / T**2
+    np.testing.assert_allclose(power, expected, rtol=0, atol=bound)
+    assert bound < 1e-7
+
+
+def test_paper_example_energy_and_landing():
+    p = cf.plan(PAPER_START, (0, 0, 0), method="min_energy", total_duration=4.0)
+    assert len(p.segments) == 1 and isinstance(p.segments[0], cf.PolynomialSegment)
+    # The exact energy of the segment equals the coefficient norm; both are the optimum.
+    assert p.energy() == pytest.approx(PAPER_ENERGY_K8, rel=1e-10)
+    assert p.meta["energy"] == pytest.approx(PAPER_ENERGY_K8, rel=1e-12)
+    assert p.energy() <= 1.01 * 3.869  # the issue's target against IPOPT
+    np.testing.assert_allclose(p.final_state, 0.0, atol=1e-11)
+    sim = cf.simulate(p)
+    # Closed form against the integrator (rtol 1e-11): deviations ~1e-11 on O(1) states.
+    assert sim.max_deviation < 1e-8
+    assert sim.final_error < 1e-8
+
+
+def test_energy_against_quadrature():
+    start = [1.0, -0.5, 2.0, 0.3, 0.1, -0.2]
+    p = cf.plan(start, [0.0, 1.0, -1.0], method="min_energy", total_duration=3.0, n_coefficients=10)
+    seg = p.segments[0]
+    val, _ = quad(
+        lambda t: float(np.sum(seg.inputs(t) ** 2)), 0.0, 3.0, epsabs=1e-13, epsrel=1e-13, limit=200
+    )
+    # PolynomialSegment.energy() squares the power series in s, whose alternating
+    # coefficients reach ~1e4 at K = 10: cancellation costs ~1e-9 relative.
+    assert p.energy() == pytest.approx(val, rel=5e-9)
+    # The Legendre-coefficient energy has no such cancellation.
+    assert p.meta["energy"] == pytest.approx(val, rel=1e-12)
+    a = np.array(p.meta["legendre_u1"])
+    b = np.array(p.meta["legendre_u2"])
+    # Orthonormal basis: integral of u^2 = T * sum c_k^2.
+    assert 3.0 * (a @ a + b @ b) == pytest.approx(val, rel=1e-10)
+
+
+def test_energy_decreases_with_basis_size():
+    energies = [
+        cf.plan(PAPER_START, (0, 0, 0), method="min_energy", n_coefficients=k).energy()
+        for k in range(4, 13)
+    ]
+    # Nested bases: the optimum cannot rise (1e-12 allows for rounding).
+    assert all(e2 <= e1 * (1 + 1e-12) for e1, e2 in itertools.pairwise(energies))
+    assert energies[-1] == pytest.approx(3.8688985, rel=1e-7)
+
+
+def test_kkt_conditions_hold_at_the_solution():
+    z0 = np.array([3.0, 0.5, 1.0, 0.0, 0.0, 0.0])
+    maps = end_condition_maps(8)
+    problem = reduce_problem(maps, z0, np.zeros(6), 4.0)
+    p = cf.plan(z0, np.zeros(6), method="min_energy")
+    lam = np.array(p.meta["multipliers"])
+    y = np.concatenate([np.array(p.meta["legendre_u1"])[2:], np.array(p.meta["legendre_u2"])[2:]])
+    y = y * 16.0  # scaled coefficients: T**2 times the input-unit ones
+    grad = y + np.einsum("i,ijk,k->j", lam, problem.Q, y) + lam @ problem.f
+    assert np.max(np.abs(grad)) < 1e-10
+    np.testing.assert_allclose(problem.residuals(y), 0.0, atol=1e-11)
+
+
+def test_zero_motion_gives_zero_inputs():
+    p = cf.plan([1.0, 2.0, 3.0], [1.0, 2.0, 3.0], method="min_energy")
+    assert p.energy() == pytest.approx(0.0, abs=1e-20)
+    np.testing.assert_allclose(p.final_state, [1, 2, 3, 0, 0, 0], atol=1e-14)
+
+
+def test_moving_start_and_goal_land_exactly():
+    rng = np.random.default_rng(7)
+    for _ in range(3):
+        z0, zf = rng.uniform(-2, 2, 6), rng.uniform(-2, 2, 6)
+        p = cf.plan(z0, zf, method="min_energy", total_duration=float(rng.uniform(2, 5)))
+        sim = cf.simulate(p)
+        assert sim.final_error < 1e-8 and sim.max_deviation < 1e-8
+        assert p.meta["goal"] == pytest.approx(zf.tolist())
+
+
+def test_plan_file_round_trip(tmp_path):
+    p = cf.plan(PAPER_START, (0, 0, 0), method="min_energy")
+    path = tmp_path / "p.json"
+    cf.save_plan(p, path)
+    q = cf.load_plan(path)
+    np.testing.assert_array_equal(q.final_state, p.final_state)
+    assert q.energy() == p.energy() and q.meta["method"] == "min_energy"
+
+
+@pytest.mark.parametrize(
+    ("options", "exc"),
+    [
+        ({"n_coefficients": 3}, ValueError),
+        ({"n_coefficients": 13}, ValueError),
+        ({"n_coefficients": 8.0}, TypeError),
+        ({"n_coefficients": True}, TypeError),
+        ({"total_duration": 0.0}, ValueError),
+        ({"total_duration": "4"}, TypeError),
+        ({"max_input": 1.0}, TypeError),
+    ],
+)
+def test_bad_options_are_rejected(options, exc):
+    with pytest.raises(exc):
+        cf.plan(PAPER_START, (0, 0, 0), method="min_energy", **options)
+
+
+def test_bad_states_are_rejected():
+    with pytest.raises(ValueError, match="start"):
+        cf.plan([1.0, 2.0], (0, 0, 0), method="min_energy")
+    with pytest.raises(ValueError, match="goal"):
+        cf.plan(PAPER_START, [0.0, np.nan, 0.0], method="min_energy")
+
+
+def test_failed_solve_raises_solver_error(monkeypatch):
+    monkeypatch.setattr(me_module, "solve_kkt", lambda *args, **kwargs: None)
+    with pytest.raises(SolverError, match="converged from none"):
+        cf.plan(PAPER_START, (0, 0, 0), method="min_energy")
+
+
+def _best_state_switching_energy(start, goal, T: float) -> float:
+    energies = []
+    paper = cf.plan(start, goal, method="state_switching", phase_duration=1.0)
+    n = len(paper.segments)
+    if n:
+        scaled = cf.plan(start, goal, method="state_switching", phase_duration=T / n)
+        energies.append(scaled.energy())
+    options = cf.get_method("state_switching").options
+    if {"sequence", "objective", "total_duration"} <= options:
+        for profile in ("sinusoid", "min_energy"):
+            optimised = cf.plan(
+                start,
+                goal,
+                method="state_switching",
+                sequence="two_level",
+                objective="energy",
+                total_duration=T,
+                profile=profile,
+            )
+            energies.append(optimised.energy())
+    return min(energies) if energies else 0.0
+
+
+coordinate = st.floats(-3.0, 3.0, allow_nan=False)
+
+
+@settings(max_examples=50, deadline=None)
+@given(
+    start=st.tuples(coordinate, st.floats(-1.5, 1.5), coordinate),
+    goal=st.tuples(coordinate, st.floats(-1.5, 1.5), coordinate),
+    T=st.floats(2.0, 6.0),
+)
+def test_random_problems_land_and_beat_state_switching(start, goal, T):
+    p = cf.plan(start, goal, method="min_energy", total_duration=T)
+    scale = 1.0 + max(abs(v) for v in (*start, *goal))
+    # Exact flow: only rounding in the polynomial arithmetic (~1e-12 relative).
+    np.testing.assert_allclose(p.final_state, [*goal, 0, 0, 0], atol=1e-9 * scale)
+    # Every state-switching plan of duration T is a feasible input of finite energy, but
+    # not a polynomial; the polynomial optimum with K = 8 still beats the best of them.
+    assert p.energy() <= _best_state_switching_energy(start, goal, T) * (1 + 1e-9) + 1e-12
+
+
+@pytest.mark.parametrize(("x2", "d3", "T"), [(0.0, 1.0, 2.0), (0.7, -2.0, 3.0), (-1.2, 0.5, 4.0)])
+def test_pure_xi3_move_is_certified_by_the_dual_bound(x2, d3, T):
+    """With f = 0 the Lagrangian dual is tight: energy = dual bound, H(lam) PSD."""
+    z0 = np.array([1.0, x2, 0.3, 0.0, 0.0, 0.0])
+    zf = z0.copy()
+    zf[2] += d3
+    p = cf.plan(z0, zf, method="min_energy", total_duration=T)
+    problem = reduce_problem(end_condition_maps(8), z0, zf, T)
+    lam = np.array(p.meta["multipliers"])
+    H = np.eye(problem.n_free) + np.tensordot(lam, problem.Q, axes=1)
+    # Dual function at lam with y*(lam) = 0: offset + lam . kappa; a lower bound when H >= 0.
+    assert np.linalg.eigvalsh(H)[0] > -1e-12
+    assert p.meta["energy"] * T**3 == pytest.approx(problem.offset + lam @ problem.kappa, rel=1e-12)
+    # The optimum scales as |D3| / T^3 (y -> sqrt|D3| y): one number for every such move.
+    assert p.meta["energy"] * T**3 / abs(d3) == pytest.approx(406.8333967, rel=1e-9)
+    assert cf.simulate(p).final_error < 1e-8
+
+
+# Near-degenerate problems (a large xi3 move, small xi1/xi2 moves: f nearly zero) where a
+# coarser start set once missed the global minimum by a factor ~2; the energies are those
+# of a dense search (36 x 13 polar starts + 144 boundary starts, 80 iterations).
+NEAR_DEGENERATE = [
+    (
+        [2.9884047403980682, 0.41448807388761044, -2.5273817716309015],
+        [2.4189591532953907, 0.7455171810128238, 2.3669454260808447],
+        3.1149886267265106,
+        66.20056985211465,
+    ),
+    (
+        [0.18217698038399188, 0.09682544112828984, 0.7978953447306947],
+        [0.4953873805610547, 0.0005625697435260868, -2.3792462859443253],
+        4.999348735057307,
+        9.990192485146109,
+    ),
+    (
+        [-2.566774838809054, -0.4906923500437095, 1.3934184310999695],
+        [-2.3876714662368963, -0.2384020689959938, -1.9840830284953317],
+        4.60647039429184,
+        13.42591771869541,
+    ),
+]
+
+
+@pytest.mark.parametrize(("start", "goal", "T", "energy"), NEAR_DEGENERATE)
+def test_near_degenerate_problems_reach_the_global_minimum(start, goal, T, energy):
+    p = cf.plan(start, goal, method="min_energy", total_duration=T)
+    assert p.meta["energy"] == pytest.approx(energy, rel=1e-9)
