@@ -29,6 +29,8 @@ from .segments import Phase, single_input_flow
 
 __all__ = ["BatchPlan"]
 
+_CHUNK = 1 << 16  # problems per chunk when computing end states of large batches
+
 
 @dataclass(frozen=True, eq=False)
 class BatchPlan:
@@ -132,13 +134,21 @@ class BatchPlan:
     @cached_property
     def final_state(self) -> FloatArray:
         """Exact final states, shape ``(N, 6)``."""
-        z = self.start
-        for k in range(self.n_steps):
-            dur = self.step_durations[:, k]
-            z = single_input_flow(
-                self.moving[k], self.displacements[:, k], dur, self.profiles[k], z, dur[:, None]
-            )[:, 0]
-        return z
+        out = np.empty((len(self), 6))
+        # In chunks, so the flow's temporaries stay small for large batches.
+        for lo in range(0, len(self), _CHUNK):
+            rows = slice(lo, lo + _CHUNK)
+            z = self.start[rows]
+            for k in range(self.n_steps):
+                disp = self.displacements[rows, k]
+                given = self.durations[k] if self.durations.ndim == 1 else self.durations[rows, k]
+                dur = np.where(disp != 0.0, given, 0.0)
+                flow = single_input_flow(
+                    self.moving[k], disp, dur, self.profiles[k], z, dur[:, None]
+                )
+                z = flow[:, 0]
+            out[rows] = z
+        return out
 
     def _local_times(self, t: ArrayLike) -> FloatArray:
         t = as_float_array(t, "t")
@@ -173,8 +183,12 @@ class BatchPlan:
             rows = np.nonzero(mask)[0]
             tau = np.minimum(t[mask] - bp[rows, k], dur[rows, k])
             out[mask] = single_input_flow(
-                self.moving[k], self.displacements[rows, k], dur[rows, k], self.profiles[k],
-                z_b[rows, k], tau[:, None],
+                self.moving[k],
+                self.displacements[rows, k],
+                dur[rows, k],
+                self.profiles[k],
+                z_b[rows, k],
+                tau[:, None],
             )[:, 0]
         # After its own end a problem drifts with zero input (at rest it stays put).
         after = np.maximum(t - bp[:, -1:], 0.0)
