@@ -46,6 +46,7 @@ bench: $(VENV)/.installed-dev
 # Regenerates the figures and tables that the README and docs show.
 docs: $(VENV)/.installed-dev
 	$(VENV)/bin/chainedform reproduce --out docs/figures/paper_example.png --path-out docs/figures/paper_path.png
+	$(VENV)/bin/chainedform vehicle hovercraft --start -1.5,0.6,0 --goal 0,0,0 --phase-duration 2 --switch-value -0.5 --frame docs/figures/hovercraft_frame.png --frame-time 3.2
 
 clean:
 	rm -rf $(VENV) build dist .pytest_cache .mypy_cache .ruff_cache .hypothesis

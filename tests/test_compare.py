@@ -119,13 +119,18 @@ def test_parse_variant() -> None:
 def test_every_method_gets_the_problem_duration(
     start: list[float], goal: list[float], T: float
 ) -> None:
-    # State switching has only phase_duration: the campaign splits T evenly among its phases.
+    # Methods with piece durations get equal pieces summing to T; the others total_duration=T.
     problem = Problem(1, "rest", [*start, 0, 0, 0], [*goal, 0, 0, 0], T)
-    variant = parse_variant("state_switching")
-    options = variant_options(variant, problem)
-    result = cf.plan(problem.start, problem.goal, method="state_switching", **options)
-    if result.segments:  # a problem with nothing to do has no phases
-        assert result.duration == pytest.approx(T, rel=1e-12)
+    for variant in default_variants():
+        if variant.method == "ocp":
+            continue  # slow to plan; its options are checked below
+        options = variant_options(variant, problem)
+        try:
+            result = cf.plan(problem.start, problem.goal, method=variant.method, **options)
+        except cf.SolverError:
+            continue  # a planner's own failure is campaign data, not this test's subject
+        if result.segments:  # a problem with nothing to do has no phases
+            assert result.duration == pytest.approx(T, rel=1e-12), variant.label
     assert variant_options(parse_variant("ocp"), problem)["total_duration"] == T
     # With an objective, a method that also accepts total_duration gets T there.
     if "objective" in cf.get_method("state_switching").options:

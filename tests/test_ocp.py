@@ -193,6 +193,8 @@ def test_json_round_trip(paper_ocp: cf.Plan) -> None:
         ({"total_duration": 4.0, "n_intervals": 2.5}, TypeError, "n_intervals"),
         ({"total_duration": 4.0, "max_input": (1.0, -1.0)}, ValueError, "max_input"),
         ({"total_duration": 4.0, "max_input": (1.0, 2.0, 3.0)}, ValueError, "max_input"),
+        ({"total_duration": 4.0, "max_input": ("a", 1.0)}, ValueError, "max_input"),
+        ({"total_duration": 4.0, "max_input": math.nan}, ValueError, "max_input"),
         ({"total_duration": 4.0, "warm_start": [1, 2]}, TypeError, "warm_start"),
         ({"total_duration": 4.0, "solver_options": 3}, TypeError, "solver_options"),
         ({"total_duration": 4.0, "horizon": 3}, TypeError, "unknown option"),
@@ -208,3 +210,13 @@ def test_bad_states() -> None:
         cf.plan([1.0, 2.0], PAPER_GOAL, method="ocp", total_duration=1.0)
     with pytest.raises(ValueError, match="goal"):
         cf.plan(PAPER_START, [0.0, np.nan, 0.0], method="ocp", total_duration=1.0)
+
+
+def test_pure_xi3_move_from_the_degenerate_cold_start() -> None:
+    # Straight-line states with xi2 = 0 and zero inputs make xi3 insensitive to first order;
+    # the baseline retries from a lifted xi2 and lands (found by hypothesis).
+    plan = cf.plan([0, 0, 0], [0, 0, 1], method="ocp", total_duration=4.0, n_intervals=40)
+    assert plan.meta is not None and plan.meta["cold_start_retry"] is True
+    assert np.max(np.abs(plan.final_state - [0, 0, 1, 0, 0, 0])) < 1e-10
+    sim = cf.simulate(plan, t_eval=plan.breakpoints)
+    assert sim.final_error is not None and sim.final_error < 1e-8

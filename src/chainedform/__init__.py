@@ -14,6 +14,7 @@ from importlib.metadata import PackageNotFoundError, version
 
 from .batch import BatchPlan
 from .errors import ChartError, InfeasibleError, NotAtRestError, PlanFormatError, SolverError
+from .harmonic import HarmonicSegment
 from .io import load_plan, plan_from_dict, plan_to_dict, save_plan, write_csv
 from .model import SECOND_ORDER, ChainedForm
 from .paper import compare_with_paper, paper_example
@@ -22,6 +23,8 @@ from .plans import Plan
 from .plotting import plot_path, plot_time_series
 from .polynomial import PolynomialSegment
 from .profiles import (
+    BangBang,
+    MinimumEnergy,
     Profile,
     Sinusoid,
     available_profiles,
@@ -31,6 +34,14 @@ from .profiles import (
 )
 from .segments import Phase, Segment, register_segment_kind
 from .simulate import SimulationResult, simulate
+from .vehicles import (
+    PVTOL,
+    Hovercraft,
+    PPRArm,
+    VehicleTrajectory,
+    plan_vehicle,
+    simulate_vehicle,
+)
 
 try:
     __version__ = version("chainedform")
@@ -38,12 +49,18 @@ except PackageNotFoundError:  # pragma: no cover - running from a source tree
     __version__ = "0.0.0"
 
 __all__ = [
+    "PVTOL",
     "SECOND_ORDER",
+    "BangBang",
     "BatchPlan",
     "ChainedForm",
     "ChartError",
+    "HarmonicSegment",
+    "Hovercraft",
     "InfeasibleError",
+    "MinimumEnergy",
     "NotAtRestError",
+    "PPRArm",
     "Phase",
     "Plan",
     "PlanFormatError",
@@ -54,6 +71,7 @@ __all__ = [
     "SimulationResult",
     "Sinusoid",
     "SolverError",
+    "VehicleTrajectory",
     "__version__",
     "available_methods",
     "available_profiles",
@@ -66,6 +84,7 @@ __all__ = [
     "plan",
     "plan_from_dict",
     "plan_to_dict",
+    "plan_vehicle",
     "plot_path",
     "plot_time_series",
     "register_method",
@@ -73,5 +92,6 @@ __all__ = [
     "register_segment_kind",
     "save_plan",
     "simulate",
+    "simulate_vehicle",
     "write_csv",
 ]

@@ -13,11 +13,11 @@ import sys
 from collections.abc import Sequence
 
 from ..errors import SolverError
-from . import _plan, _reproduce, _simulate
+from . import _compare, _plan, _reproduce, _simulate, _vehicle
 
 __all__ = ["main"]
 
-_SUBCOMMANDS = [_reproduce, _plan, _simulate]
+_SUBCOMMANDS = [_reproduce, _plan, _simulate, _compare, _vehicle]
 
 # Options that take comma-separated numbers; "--start -1,2,3" would otherwise be
 # read by argparse as an unknown option "-1,2,3".

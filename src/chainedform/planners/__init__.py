@@ -3,6 +3,9 @@
 Importing this package registers the built-in methods.
 """
 
+from . import holonomy as _holonomy  # noqa: F401  (registers the method)
+from . import min_energy as _min_energy  # noqa: F401  (registers the method)
+from . import ocp as _ocp  # noqa: F401  (registers the method; CasADi is lazy)
 from . import state_switching as _state_switching  # noqa: F401  (registers the method)
 from ._registry import PlannerSpec, available_methods, get_method, plan, register_method
 
