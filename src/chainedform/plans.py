@@ -12,6 +12,7 @@ States are continuous, so the convention does not matter for them.
 
 from __future__ import annotations
 
+import bisect
 import math
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
@@ -124,6 +125,10 @@ class Plan:
         out.setflags(write=False)
         return out
 
+    @cached_property
+    def _interior_starts(self) -> list[float]:
+        return [float(v) for v in self.breakpoints[1:-1]]
+
     @property
     def switch_times(self) -> FloatArray:
         """Interior times where the input law switches, shape ``(n_segments - 1,)``."""
@@ -163,6 +168,11 @@ class Plan:
         otherwise a boolean mask.
         """
         starts = self.breakpoints[1:-1]
+        if t.ndim == 0:
+            # One time (the integrator's right-hand side): a bisection, no masks.
+            k = bisect.bisect_right(self._interior_starts, float(t))
+            yield k, self.segments[k], ()
+            return
         if t.ndim == 1 and (t.size < 2 or bool(np.all(t[1:] >= t[:-1]))):
             cuts = [0, *np.searchsorted(t, starts, side="left").tolist(), t.size]
             for k, seg in enumerate(self.segments):
