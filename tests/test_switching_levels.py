@@ -301,3 +301,98 @@ def test_energy_under_bounds_is_feasible_and_between_the_extremes(
     assert plan.energy() >= free.energy() * (1 - 1e-9)
     assert plan.energy() <= fast.energy() / (stretch * (1 + 1e-9)) ** 3 * (1 + 1e-9)
     assert _landing_error(plan, goal) <= 1e-9 * _scale(plan, start, goal)
+
+
+# ------------------------------------------------------------------ fast paths
+@pytest.mark.parametrize("seed", range(6))
+def test_vectorised_line_grid_is_the_brute_force_cost_bit_for_bit(seed: int) -> None:
+    from chainedform.planners._levels import _UNIT_GRID, _line_grid_costs
+
+    rng = np.random.default_rng(seed)
+    x2, g2 = rng.uniform(-1, 1, 2)
+    d1, d3 = rng.uniform(-3, 3, 2)
+    which = [0, 1, 0, 0, 1, 1]
+    b = 1.2 if seed % 2 else math.inf
+    fixed = np.array([x2, g2, -min(b, 2.0), min(b, 2.0), -min(b, 2.0), min(b, 2.0)])
+    y = fixed[:, None] + 3.0 * _UNIT_GRID
+    if math.isfinite(b):
+        y = np.clip(y, -b, b)  # clipped grids repeat the bound: s1 == s2 on whole stretches
+    w = (1.0, 1.0) if seed < 3 else (0.7, 1.3)
+    s1 = np.where(np.array(which)[:, None] == 0, fixed[:, None], y)
+    s2 = np.where(np.array(which)[:, None] == 0, y, fixed[:, None])
+    brute = cost(displacements(s1, s2, x2, g2, d1, d3), *w)
+    brute[s1 == s2] = np.inf
+    for small in (True, False):  # the stacked pass and the general one
+        fast = _line_grid_costs(which, fixed, y, x2, g2, d1, d3, *w, small)
+        # Same IEEE operations in the same order: identical, not merely close.
+        np.testing.assert_array_equal(fast, brute)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    x2=level,
+    g2=level,
+    d1=coord,
+    d3=coord,
+    w=st.tuples(st.floats(0.3, 2.0), st.floats(0.3, 2.0)),
+    b_extra=st.one_of(st.none(), st.floats(0.05, 2.0)),
+)
+def test_best_levels_costs_what_it_says_and_beats_the_fixed_members(
+    x2: float, g2: float, d1: float, d3: float, w: tuple[float, float], b_extra: float | None
+) -> None:
+    from chainedform.planners._levels import best_levels
+
+    b = None if b_extra is None else max(abs(x2), abs(g2)) + b_extra
+    choice = best_levels(x2, g2, d1, d3, w1=w[0], w2=w[1], bound=b)
+    # The choice costs what its displacements cost (no phantom optimum) ...
+    a = np.sqrt(np.abs(np.array(choice.displacements)))
+    expected = w[1] * (a[0] + a[2] + a[4]) + w[0] * (a[1] + a[3])
+    assert choice.cost == pytest.approx(expected, rel=1e-12)
+    # ... and no fixed member of the family is better: the three-phase point and the unit
+    # gaps next to the start and goal levels (evaluated exactly, 1e-12: rounding only).
+    u = 1.0 if b is None else min(1.0, b)
+    members = [(x2, g2), (x2, x2 + u), (x2, x2 - u), (g2 + u, g2), (g2 - u, g2)]
+    lim = math.inf if b is None else b
+    for s1, s2 in members:
+        if s1 != s2 and abs(s1) <= lim and abs(s2) <= lim:
+            j = float(cost(displacements(s1, s2, x2, g2, d1, d3), *w))
+            assert choice.cost <= j * (1 + 1e-12)
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_best_levels_against_a_brute_force_grid(seed: int) -> None:
+    from chainedform.planners._levels import best_levels
+
+    rng = np.random.default_rng(100 + seed)
+    x2, g2 = rng.uniform(-1, 1, 2)
+    d1, d3 = rng.uniform(-3, 3, 2)
+    w = (1.0, 1.0) if seed % 3 else tuple(rng.uniform(0.5, 2.0, 2))
+    b = None if seed % 2 else max(abs(x2), abs(g2)) + 0.4
+    choice = best_levels(x2, g2, d1, d3, w1=w[0], w2=w[1], bound=b)
+    lim = 4.0 if b is None else b
+    g = np.linspace(-lim, lim, 801)
+    s1, s2 = np.meshgrid(g, g, indexing="ij")
+    j = np.where(s1 == s2, np.inf, cost(displacements(s1, s2, x2, g2, d1, d3), *w))
+    # At least as good as the best grid point, within 1e-6 (as for the time objective above).
+    assert choice.cost <= float(np.min(j)) * (1 + 1e-6)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_bracket_floor_is_below_the_line_cost_on_the_bracket(seed: int) -> None:
+    from chainedform.planners._levels import _bracket_floor, _line_cost_function
+
+    rng = np.random.default_rng(seed)
+    for _ in range(200):
+        x2, g2 = rng.uniform(-1, 1, 2)
+        d1 = 0.0 if rng.random() < 0.1 else float(rng.uniform(-3, 3))
+        d3 = float(rng.uniform(-3, 3))
+        w = tuple(rng.uniform(0.5, 2.0, 2))
+        wk = int(rng.integers(2))
+        fx = float(x2 if wk == 0 else g2)
+        lo = float(rng.uniform(-3, 3))
+        hi = lo + float(rng.uniform(1e-6, 1.0))
+        floor = _bracket_floor(wk, fx, lo, hi, x2, g2, d1, d3, w[0], w[1])
+        f = _line_cost_function(wk, fx, x2, g2, d1, d3, w[0], w[1])
+        least = min(f(float(v)) for v in np.linspace(lo, hi, 401))
+        # A lower bound (1e-12: rounding of the five terms).
+        assert floor <= least * (1 + 1e-12)

@@ -31,7 +31,7 @@ import numpy as np
 from .._validation import FloatArray
 from ..errors import InfeasibleError
 from ..polynomial import PolynomialSegment
-from ..profiles import Profile, min_duration
+from ..profiles import Profile
 from ..segments import Phase, Segment
 
 __all__ = ["DIRECT_LEVEL_MAX", "BrakeSpec", "brake", "brake_piece_count", "constant_flow"]
@@ -119,31 +119,42 @@ def brake(z0: FloatArray, spec: BrakeSpec, t0: float = 0.0) -> tuple[list[Segmen
     def push(seg: Segment, u: tuple[float, float] | None = None) -> None:
         nonlocal z, t
         segments.append(seg)
-        z = (
-            seg.flow(z, np.array([seg.duration]))[0]
-            if u is None
-            else constant_flow(z, u, seg.duration)
-        )
+        if u is not None:
+            z = constant_flow(z, u, seg.duration)
+        elif type(seg) is Phase and seg.input == 2:
+            z = _u2_phase_end(z, seg)
+        else:  # pragma: no cover - every brake Phase moves xi2
+            z = seg.flow(z, np.array([seg.duration]))[0]
         t = seg.end
 
     def move2(level: float) -> None:
         disp = level - float(z[1])
         if disp != 0.0:
-            tau_min = 0.0 if u2_bound is None else min_duration(spec.profile, disp, u2_bound)
-            push(Phase(2, t, piece_duration(tau_min), disp, spec.profile))
+            # min_duration(profile, disp, U2) without re-resolving the profile (a Protocol
+            # isinstance check costs more than the planning step itself)
+            tau_min = (
+                0.0
+                if u2_bound is None
+                else math.sqrt(spec.profile.peak_coefficient * abs(float(disp)) / u2_bound)
+            )
+            dur = piece_duration(tau_min)
+            if 0.0 < dur < math.inf and math.isfinite(disp) and math.isfinite(t):
+                push(Phase._trusted(2, float(t), float(dur), float(disp), spec.profile))
+            else:
+                push(Phase(2, t, dur, disp, spec.profile))
             z[1] = level
 
     def u1_constant(dv: float) -> None:
         if dv != 0.0:
             tau_min = 0.0 if u1_bound is None else abs(dv) / u1_bound
             tau = piece_duration(tau_min)
-            push(PolynomialSegment.constant(t, tau, (dv / tau, 0.0)), (dv / tau, 0.0))
+            push(_constant_segment(t, tau, dv / tau, 0.0), (dv / tau, 0.0))
 
     kinds = [kind for kind, _ in _pieces(z, spec.bound)]
     if "stop2" in kinds:
         v2 = float(z[4])
         tau = _stop2_duration(float(z[1]), v2, spec)
-        push(PolynomialSegment.constant(t, tau, (0.0, -v2 / tau)), (0.0, -v2 / tau))
+        push(_constant_segment(t, tau, 0.0, -v2 / tau), (0.0, -v2 / tau))
         z[4] = 0.0  # exactly zero (the flow gives it up to rounding)
     if "accel1" in kinds:
         c0 = float(z[1])
@@ -158,6 +169,51 @@ def brake(z0: FloatArray, spec: BrakeSpec, t0: float = 0.0) -> tuple[list[Segmen
         u1_constant(-float(z[3]))
         z[3] = z[5] = 0.0  # exactly at rest (the flow gives it up to rounding)
     return segments, z
+
+
+def _u2_phase_end(z: FloatArray, seg: Phase) -> FloatArray:
+    """``seg.flow(z, [T])[0]`` for a ``u2`` phase, in floats (the same arithmetic).
+
+    ``single_input_flow`` with ``moving = 2`` at ``tau = T`` (``s = T / T = 1``):
+    ``xi1``, ``xi3`` drift, ``xi2 += xi2'(0) T + D p(1)``, ``xi2' += D p'(1) / T``.
+    """
+    x1, x2, x3, v1, v2, v3 = z.tolist()
+    tau = seg.duration
+    one = np.array([1.0])
+    p1 = float(seg.profile.position(one)[0])
+    dp1 = float(seg.profile.velocity(one)[0])
+    d = seg.displacement
+    return np.array(
+        [x1 + v1 * tau, x2 + v2 * tau + d * p1, x3 + v3 * tau, v1, v2 + d * dp1 / tau, v3]
+    )
+
+
+def _constant_segment(start: float, duration: float, u1: float, u2: float) -> PolynomialSegment:
+    """``PolynomialSegment.constant(start, duration, (u1, u2))`` without re-validation.
+
+    Builds exactly what the validating constructor stores (float times, read-only float64
+    coefficient arrays of length 1) when the numbers are finite and the duration positive;
+    otherwise the constructor runs (and raises its readable error).
+    """
+    start, duration, u1, u2 = float(start), float(duration), float(u1), float(u2)
+    if not (
+        0.0 < duration < math.inf
+        and math.isfinite(start)
+        and math.isfinite(u1)
+        and math.isfinite(u2)
+    ):
+        return PolynomialSegment.constant(start, duration, (u1, u2))
+    seg = object.__new__(PolynomialSegment)
+    c1 = np.array([u1])
+    c2 = np.array([u2])
+    c1.setflags(write=False)
+    c2.setflags(write=False)
+    setter = object.__setattr__
+    setter(seg, "start", start)
+    setter(seg, "duration", duration)
+    setter(seg, "u1", c1)
+    setter(seg, "u2", c2)
+    return seg
 
 
 def constant_flow(z: FloatArray, u: tuple[float, float], tau: float) -> FloatArray:

@@ -17,6 +17,7 @@ import numpy as np
 from .._validation import FloatArray
 from ..errors import InfeasibleError
 from ..plans import Plan
+from ..polynomial import PolynomialSegment
 from ..segments import Phase, Segment
 from . import _timing
 from ._any_start import BrakeSpec, brake, brake_piece_count
@@ -49,8 +50,9 @@ def _weights(opts: SwitchingOptions) -> tuple[float, float]:
 def _levels(
     opts: SwitchingOptions, p0: FloatArray, pf: FloatArray, w: tuple[float, float]
 ) -> LevelChoice:
-    x2, g2 = float(p0[1]), float(pf[1])
-    d1, d3 = float(pf[0] - p0[0]), float(pf[2] - p0[2])
+    a1, x2, a3 = p0.tolist()  # Python floats: the same values, cheaper arithmetic
+    f1, g2, f3 = pf.tolist()
+    d1, d3 = f1 - a1, f3 - a3
     b = opts.max_abs_xi2
     if b is not None and (abs(x2) > b or abs(g2) > b):
         need = max(abs(x2), abs(g2))
@@ -84,6 +86,9 @@ def rest_part(
     prof = opts.profile
     w = _weights(opts)
     choice = _levels(opts, p0, pf, w)
+    fast = _fast_rest_part(opts, p0, pf, t0, total, choice)
+    if fast is not None:
+        return fast
     disp = _negligible_to_zero(np.array(choice.displacements), p0, pf)
     if opts.objective is None:
         assert opts.phase_duration is not None
@@ -130,6 +135,81 @@ def rest_part(
     return RestPart(tuple(phases), choice, t - t0)
 
 
+def _fast_rest_part(
+    opts: SwitchingOptions,
+    p0: FloatArray,
+    pf: FloatArray,
+    t0: float,
+    total: float | None,
+    choice: LevelChoice,
+) -> RestPart | None:
+    """:func:`rest_part` in plain floats for the common objectives (the same arithmetic).
+
+    Covers equal phases without bounds, energy without bounds, peak, and time; returns
+    ``None`` for the other cases (equal phases under bounds, energy under bounds), which
+    take the array path. Five numbers per plan: Python floats beat numpy's call overhead.
+    """
+    objective = opts.objective
+    bounds = opts.max_input
+    if (objective is None and bounds is not None) or (objective == "energy" and bounds is not None):
+        return None
+    raw = choice.displacements
+    # _negligible_to_zero, on floats
+    size = 1.0 + max(max(map(abs, p0.tolist())), max(map(abs, pf.tolist())), max(map(abs, raw)))
+    small = NEGLIGIBLE * size
+    disp = [0.0 if abs(d) <= small else d for d in raw]
+    sq = math.sqrt
+    if objective is None:
+        assert opts.phase_duration is not None
+        dur = opts.phase_duration
+        durations = [dur if d != 0.0 else 0.0 for d in disp]
+    elif objective == "time":
+        assert bounds is not None
+        c = opts.profile.peak_coefficient
+        # slots move inputs (2, 1, 2, 1, 2)
+        u1, u2 = bounds
+        d0, d1, d2, d3, d4 = disp
+        durations = [
+            sq(c * abs(d0) / u2),
+            sq(c * abs(d1) / u1),
+            sq(c * abs(d2) / u2),
+            sq(c * abs(d3) / u1),
+            sq(c * abs(d4) / u2),
+        ]
+    else:
+        assert total is not None
+        d0, d1, d2, d3, d4 = disp
+        if objective == "peak":
+            u1, u2 = (1.0, 1.0) if bounds is None else bounds
+            a = [sq(abs(d0) / u2), sq(abs(d1) / u1), sq(abs(d2) / u2), sq(abs(d3) / u1)]
+            a.append(sq(abs(d4) / u2))
+        else:
+            a = [sq(abs(d0)), sq(abs(d1)), sq(abs(d2)), sq(abs(d3)), sq(abs(d4))]
+        s = 0.0 + a[0] + a[1] + a[2] + a[3] + a[4]  # numpy's order for five numbers
+        durations = [total * v / s for v in a] if s > 0.0 else [0.0] * 5
+        if objective == "peak" and bounds is not None:
+            c = opts.profile.peak_coefficient
+            t_min = 0.0
+            for d, i in zip(disp, INPUTS, strict=True):
+                t_min += sq(c * abs(d) / bounds[i - 1])
+            if t_min > total * (1.0 + BOUND_RTOL):
+                raise _too_short(total, t_min)
+    phases = []
+    t = t0
+    prof = opts.profile
+    trusted = Phase._trusted
+    for moving, d, dur in zip(INPUTS, disp, durations, strict=True):
+        if d != 0.0 and dur > 0.0:
+            # finite by construction (displacements <= MAX_DISPLACEMENT, positive totals);
+            # anything else goes through the validating constructor (which raises)
+            if dur < math.inf and -math.inf < t < math.inf:
+                phases.append(trusted(moving, t, float(dur), float(d), prof))
+            else:  # pragma: no cover - defensive
+                phases.append(Phase(moving, t, dur, d, prof))
+            t += dur
+    return RestPart(tuple(phases), choice, t - t0)
+
+
 def _negligible_to_zero(disp: FloatArray, p0: FloatArray, pf: FloatArray) -> FloatArray:
     """Zero the displacements below rounding of the problem's size (``NEGLIGIBLE`` relative).
 
@@ -155,7 +235,8 @@ def _energy_with_bounds(
     w_time = (1.0 / math.sqrt(opts.max_input[0]), 1.0 / math.sqrt(opts.max_input[1]))
     options = [choice]
     if not (opts.sequence == "paper" and isinstance(opts.switch_value, float)):
-        options.append(_levels(opts, p0, pf, w_time))
+        # equal weights (U1 = U2 = 1) give the same levels again: no second search
+        options.append(choice if w_time == (1.0, 1.0) else _levels(opts, p0, pf, w_time))
     best: tuple[float, LevelChoice, FloatArray] | None = None
     t_min_best = math.inf
     for ch in options:
@@ -176,12 +257,24 @@ def _energy_with_bounds(
 def _plan_figure(opts: SwitchingOptions, segments: list[Segment]) -> float:
     """The objective value of a list of segments (energy, or the largest normalised peak)."""
     if opts.objective == "energy":
-        return float(sum(seg.energy() for seg in segments))
+        return float(sum(_segment_energy(seg) for seg in segments))
     scale = np.ones(2) if opts.max_input is None else np.array(opts.max_input)
     peak = np.zeros(2)
     for seg in segments:
         peak = np.maximum(peak, seg.peak_inputs())
     return float(np.max(peak / scale))
+
+
+def _segment_energy(seg: Segment) -> float:
+    """``seg.energy()``, with the constant-input brake pieces in closed form (same value).
+
+    For constant inputs ``PolynomialSegment.energy`` reduces to ``T (u1**2 + u2**2)``
+    exactly (its polynomial products and integrals of degree 0 round identically).
+    """
+    if type(seg) is PolynomialSegment and seg.u1.size == 1 and seg.u2.size == 1:
+        u1, u2 = float(seg.u1[0]), float(seg.u2[0])
+        return seg.duration * (0.0 + u1 * u1 + u2 * u2)
+    return seg.energy()
 
 
 def optimised_plan(
@@ -194,7 +287,8 @@ def optimised_plan(
     InfeasibleError
         When the bounds cannot be met.
     """
-    moving = bool(np.any(z0[3:] != 0.0))
+    v1, v2, v3 = z0[3:].tolist()
+    moving = v1 != 0.0 or v2 != 0.0 or v3 != 0.0
     if not moving:
         part = rest_part(opts, z0[:3], pf, 0.0, opts.total_duration)
         return list(part.phases), part.levels

@@ -39,6 +39,7 @@ from .._validation import as_float_array, equilibrium_positions, nonzero_float, 
 from ..batch import BatchPlan
 from ..errors import InfeasibleError, NotAtRestError
 from ..plans import Plan
+from ..polynomial import PolynomialSegment
 from ..profiles import Profile, get_profile
 from ..segments import Phase
 from ._registry import register_method
@@ -258,7 +259,9 @@ def state_switching(
     meta["levels"] = [levels.s1, levels.s2]
     if opts.sequence == "paper":
         meta["switch_value"] = levels.s1
-    plan = Plan(z0, tuple(segs), meta=meta)
+    # z0 is a private finite (6,) copy (_start_state) and the segments are contiguous from
+    # t = 0 (rest_part and brake chain them): skip the re-validation (hot path)
+    plan = Plan._trusted(z0, tuple(segs), meta)
     _check_bounds(plan, opts)
     return plan
 
@@ -266,9 +269,27 @@ def state_switching(
 def _check_bounds(plan: Plan, opts: SwitchingOptions) -> None:
     """Defensive: the exact peaks respect ``max_input`` (rounding slack only)."""
     if opts.max_input is not None:
-        peaks = plan.peak_inputs()
-        if np.any(peaks > np.array(opts.max_input) * (1.0 + BOUND_RTOL)):  # pragma: no cover
-            raise AssertionError(f"internal error: peaks {peaks} exceed {opts.max_input}")
+        u1, u2 = opts.max_input
+        peak1 = peak2 = 0.0
+        others = False
+        for seg in plan.segments:
+            if type(seg) is Phase:
+                value = seg.profile.peak_coefficient * abs(seg.displacement) / seg.duration**2
+                if seg.input == 1:
+                    peak1 = max(peak1, value)
+                else:
+                    peak2 = max(peak2, value)
+            elif type(seg) is PolynomialSegment and seg.u1.size == 1 and seg.u2.size == 1:
+                # constant inputs (the brake pieces): the peaks are the inputs themselves
+                peak1 = max(peak1, abs(float(seg.u1[0])))
+                peak2 = max(peak2, abs(float(seg.u2[0])))
+            else:
+                others = True
+        if others:
+            peaks = plan.peak_inputs()
+            peak1, peak2 = max(peak1, float(peaks[0])), max(peak2, float(peaks[1]))
+        if peak1 > u1 * (1.0 + BOUND_RTOL) or peak2 > u2 * (1.0 + BOUND_RTOL):  # pragma: no cover
+            raise AssertionError(f"internal error: peaks {[peak1, peak2]} exceed {opts.max_input}")
 
 
 def state_switching_batch(
