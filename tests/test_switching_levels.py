@@ -306,7 +306,8 @@ def test_energy_under_bounds_is_feasible_and_between_the_extremes(
 # ------------------------------------------------------------------ fast paths
 @pytest.mark.parametrize("seed", range(6))
 def test_vectorised_line_grid_is_the_brute_force_cost_bit_for_bit(seed: int) -> None:
-    from chainedform.planners._levels import _UNIT_GRID, _line_grid_costs
+    from chainedform.planners._level_costs import _UNIT_GRID
+    from chainedform.planners._line_search import _line_grid_costs
 
     rng = np.random.default_rng(seed)
     x2, g2 = rng.uniform(-1, 1, 2)
@@ -379,7 +380,7 @@ def test_best_levels_against_a_brute_force_grid(seed: int) -> None:
 
 @pytest.mark.parametrize("seed", range(4))
 def test_bracket_floor_is_below_the_line_cost_on_the_bracket(seed: int) -> None:
-    from chainedform.planners._levels import _bracket_floor, _line_cost_function
+    from chainedform.planners._line_search import _bracket_floor, _line_cost_function
 
     rng = np.random.default_rng(seed)
     for _ in range(200):

@@ -21,7 +21,9 @@ from ..polynomial import PolynomialSegment
 from ..segments import Phase, Segment
 from . import _timing
 from ._any_start import BrakeSpec, brake, brake_piece_count
-from ._levels import INPUTS, LevelChoice, _golden, _scalar_choice, best_levels
+from ._level_costs import INPUTS, LevelChoice, _scalar_choice
+from ._levels import best_levels
+from ._line_search import _golden
 from ._switching_options import SwitchingOptions
 
 __all__ = ["RestPart", "optimised_plan", "rest_part"]
