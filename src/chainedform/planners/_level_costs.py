@@ -68,6 +68,19 @@ def cost(disp: FloatArray, w1: float, w2: float) -> FloatArray:
     return np.where(ok, out, np.inf)
 
 
+def _slot_displacements(
+    s1: float, s2: float, x2: float, g2: float, d1_total: float, d3_total: float
+) -> tuple[float, float, float, float, float]:
+    """The five slot displacements for levels ``(s1, s2)`` in plain floats."""
+    if s1 == s2:
+        # single level: valid only when D3 = s D1 (callers guarantee it)
+        return (s1 - x2, d1_total, 0.0, 0.0, g2 - s1)
+    d1 = (d3_total - s2 * d1_total) / (s1 - s2)
+    if s2 == 0.0:
+        d1 = d3_total / s1  # bit-identical to the paper's step 2
+    return (s1 - x2, d1, s2 - s1, d1_total - d1, g2 - s2)
+
+
 def _scalar_choice(
     s1: float,
     s2: float,
@@ -78,16 +91,8 @@ def _scalar_choice(
     w1: float,
     w2: float,
 ) -> LevelChoice:
-    if s1 == s2:
-        # single level: valid only when D3 = s D1 (callers guarantee it)
-        disp = (s1 - x2, d1_total, 0.0, 0.0, g2 - s1)
-    else:
-        d1 = (d3_total - s2 * d1_total) / (s1 - s2)
-        if s2 == 0.0:
-            d1 = d3_total / s1  # bit-identical to the paper's step 2
-        disp = (s1 - x2, d1, s2 - s1, d1_total - d1, g2 - s2)
-    value = _disp_cost(disp, w1, w2)
-    return LevelChoice(float(s1), float(s2), disp, value)
+    disp = _slot_displacements(s1, s2, x2, g2, d1_total, d3_total)
+    return LevelChoice(float(s1), float(s2), disp, _disp_cost(disp, w1, w2))
 
 
 def _disp_cost(disp: tuple[float, ...], w1: float, w2: float) -> float:

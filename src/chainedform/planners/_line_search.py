@@ -11,7 +11,15 @@ from collections.abc import Callable
 import numpy as np
 
 from .._validation import FloatArray
-from ._level_costs import _KEEP, _UNIT_GRID, MAX_DISPLACEMENT, _disp_cost, cost, displacements
+from ._level_costs import (
+    _KEEP,
+    _UNIT_GRID,
+    MAX_DISPLACEMENT,
+    _disp_cost,
+    _slot_displacements,
+    cost,
+    displacements,
+)
 
 
 def _point_cost(
@@ -25,20 +33,7 @@ def _point_cost(
     w2: float,
 ) -> float:
     """``_scalar_choice(...).cost`` without building the :class:`LevelChoice`."""
-    if s1 == s2:
-        # single level: valid only when D3 = s D1 (callers guarantee it)
-        return _disp_cost((s1 - x2, d1_total, 0.0, 0.0, g2 - s1), w1, w2)
-    d1 = (d3_total - s2 * d1_total) / (s1 - s2)
-    if s2 == 0.0:
-        d1 = d3_total / s1  # bit-identical to the paper's step 2
-    # _disp_cost of (s1 - x2, d1, s2 - s1, d1_total - d1, g2 - s2), inlined
-    a0, a1, a2 = abs(s1 - x2), abs(d1), abs(s2 - s1)
-    a3, a4 = abs(d1_total - d1), abs(g2 - s2)
-    big = MAX_DISPLACEMENT
-    if not (a0 <= big and a1 <= big and a2 <= big and a3 <= big and a4 <= big):
-        return math.inf
-    sq = math.sqrt
-    return w2 * (sq(a0) + sq(a2) + sq(a4)) + w1 * (sq(a1) + sq(a3))
+    return _disp_cost(_slot_displacements(s1, s2, x2, g2, d1_total, d3_total), w1, w2)
 
 
 def _line_levels(
