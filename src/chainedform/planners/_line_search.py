@@ -5,6 +5,7 @@ See :mod:`chainedform.planners._levels` for why the minima lie on these lines.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable
 
@@ -171,17 +172,30 @@ def _minimise_on_lines(
             r, c = divmod(idx[k], n_pts)
             fx, wk = fixed_list[r], which_list[r]
             y_row = y[r]
-            lo = float(y_row[max(c - 1, 0)])
-            hi = float(y_row[min(c + 1, n_pts - 1)])
-            if any(lo <= yc <= hi and vc <= v_rc for yc, vc in cusps[r]):
-                continue  # this grid minimum is the shoulder of a cusp evaluated exactly
-            if best is not None and _bracket_floor(
-                wk, fx, lo, hi, x2, g2, d1_total, d3_total, w1, w2
-            ) > best[0] * (1.0 + 1e-12):
-                continue  # nothing in this bracket can beat the best point found so far
-            yk, vk = _golden(line_costs[r], lo, hi, float(y_row[c]), v_rc)
-            if best is None or vk < best[0]:
-                best = (vk, fx, yk) if wk == 0 else (vk, yk, fx)
+            y_c = float(y_row[c])
+            # The neighbouring *distinct* grid levels: clipping to the bound repeats levels,
+            # and a minimum beside the bound lies between the last free level and the bound.
+            i_lo = int(np.searchsorted(y_row, y_c, side="left"))
+            i_hi = int(np.searchsorted(y_row, y_c, side="right"))
+            lo = float(y_row[i_lo - 1]) if i_lo > 0 else y_c
+            hi = float(y_row[i_hi]) if i_hi < n_pts else y_c
+            # A cusp inside the bracket (evaluated exactly above) splits it: the cost is
+            # smooth between cusps, and an interior minimum may sit right beside one.
+            inner = sorted(yc for yc, _ in cusps[r] if lo < yc < hi)
+            edges = [lo, *inner, hi]
+            for a, z in itertools.pairwise(edges):
+                if not z > a:
+                    continue
+                if best is not None and _bracket_floor(
+                    wk, fx, a, z, x2, g2, d1_total, d3_total, w1, w2
+                ) > best[0] * (1.0 + 1e-12):
+                    continue  # nothing in this piece can beat the best point found so far
+                f = line_costs[r]
+                y0 = y_c if a < y_c < z else 0.5 * (a + z)
+                v0 = v_rc if y0 == y_c else f(y0)
+                yk, vk = _golden(f, a, z, y0, v0)
+                if best is None or vk < best[0]:
+                    best = (vk, fx, yk) if wk == 0 else (vk, yk, fx)
     if best is None or not math.isfinite(best[0]):
         return None
     return best[1], best[2]
