@@ -106,6 +106,14 @@ def main() -> None:
             print(f"  IPOPT reference: {k + 1}/{n_ipopt} ({time.perf_counter() - t_ipopt:.0f} s)")
     r = np.array(ratios)
     ms = np.array(times) * 1e3
+    stage = np.array([p.meta["search_stage"] if p is not None else 0 for p in plans])
+    certified = np.array([bool(p is not None and p.meta["certified"]) for p in plans])
+
+    def _times(sel: np.ndarray) -> str:
+        if not np.any(sel):
+            return "n/a"
+        return f"{statistics.median(ms[sel]):.2f} ms / {np.percentile(ms[sel], 95):.2f} ms"
+
     within = float(np.mean(r <= 1.01)) if r.size else float("nan")
     lines = [
         f"# Minimum-energy planner benchmark (seed {args.seed})",
@@ -131,6 +139,13 @@ def main() -> None:
         else "| cold IPOPT | n/a | |",
         f"| planning time median / p95 ({len(ms)} problems) | "
         f"{statistics.median(ms):.2f} ms / {np.percentile(ms, 95):.2f} ms | median < 1 ms |",
+        f"| solved in stage 1 (certified from the dual-angle starts) | "
+        f"{np.count_nonzero(stage == 1)} | |",
+        f"| solved in stage 2 (full start set) / 3 (fallback grid) | "
+        f"{np.count_nonzero(stage == 2)} / {np.count_nonzero(stage == 3)} | |",
+        f"| certified global minimum (H(lam) >= 0), any stage | {np.count_nonzero(certified)} | |",
+        f"| planning time median / p95, stage 1 | {_times(stage == 1)} | |",
+        f"| planning time median / p95, stage 2 | {_times(stage >= 2)} | |",
         f"| failures (SolverError) | {len(failures)} | 0 |",
         f"| max end error, closed form | {max(end_errors):.2e} | |",
         f"| max end error, simulated (first {len(sim_errors)}) | {max(sim_errors):.2e} | |",

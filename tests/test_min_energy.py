@@ -15,7 +15,13 @@ from scipy.integrate import quad
 import chainedform as cf
 from chainedform.errors import SolverError
 from chainedform.planners import min_energy as me_module
-from chainedform.planners._bilinear import reduce_problem
+from chainedform.planners._bilinear import (
+    CERTIFICATE_TOL,
+    certificate_margin,
+    reduce_problem,
+    solve_kkt,
+)
+from chainedform.planners._kkt_starts import boundary_starts, start_points
 from chainedform.planners._legendre import end_condition_maps, end_state, to_power_series
 
 PAPER_START = (3.0, 0.5, 1.0)
@@ -279,3 +285,101 @@ NEAR_DEGENERATE = [
 def test_near_degenerate_problems_reach_the_global_minimum(start, goal, T, energy):
     p = cf.plan(start, goal, method="min_energy", total_duration=T)
     assert p.meta["energy"] == pytest.approx(energy, rel=1e-9)
+
+
+def _dense_search_energy(z0: np.ndarray, zf: np.ndarray, T: float) -> float:
+    """The optimum by brute force: 13 x 36 polar starts + 144 boundary starts, 80 iterations."""
+    maps = end_condition_maps(8)
+    problem = reduce_problem(maps, z0, zf, T)
+    angles = np.linspace(0.0, 2.0 * np.pi, 36, endpoint=False)
+    unit = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    polar = np.concatenate([np.zeros((1, 2)), *(r * unit for r in np.geomspace(2.0, 3000.0, 13))])
+    lam, y = start_points(problem, maps, polar, boundary_starts(problem, maps, n_angles=72))
+    result = solve_kkt(problem, lam, y, max_iter=80)
+    assert result is not None
+    return result.objective / T**3
+
+
+def _random_problems(n: int, seed: int) -> list[tuple[np.ndarray, np.ndarray, float]]:
+    """Rest to rest, moving starts and goals, pure xi3 moves and xi2 = 0 edge cases."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for i in range(n):
+        z0, zf = np.zeros(6), np.zeros(6)
+        for z in (z0, zf):
+            z[[0, 2]] = rng.uniform(-3.0, 3.0, 2)
+            z[1] = rng.uniform(-1.0, 1.0)
+        kind = i % 4
+        if kind == 1:
+            z0[3:] = rng.uniform(-0.5, 0.5, 3)
+            zf[3:] = rng.uniform(-0.5, 0.5, 3)
+        elif kind == 2:
+            zf[[0, 1]] = z0[[0, 1]] + rng.uniform(-0.05, 0.05, 2)  # nearly pure xi3 move
+        elif kind == 3:
+            z0[1] = zf[1] = 0.0
+        out.append((z0, zf, float(rng.uniform(2.0, 6.0))))
+    return out
+
+
+def test_staged_search_finds_the_dense_search_minimum():
+    """Stage 1 (certified) or stage 2 (full start set): the same optimum as brute force."""
+    certified = 0
+    for z0, zf, T in _random_problems(24, 11):
+        p = cf.plan(z0, zf, method="min_energy", total_duration=T)
+        certified += p.meta["search_stage"] == 1
+        # Both are KKT points converged to ~1e-12 relative: equal energies to rounding.
+        assert p.meta["energy"] == pytest.approx(_dense_search_energy(z0, zf, T), rel=1e-9)
+    assert 0 < certified < 24  # both stages are exercised
+
+
+def test_certificate_means_zero_duality_gap():
+    """A certified plan: H(lam) >= 0, and the energy equals the dual bound at lam."""
+    maps = end_condition_maps(8)
+    n_certified = 0
+    for z0, zf, T in _random_problems(16, 5):
+        p = cf.plan(z0, zf, method="min_energy", total_duration=T)
+        problem = reduce_problem(maps, z0, zf, T)
+        lam = np.array(p.meta["multipliers"])
+        H = np.eye(problem.n_free) + np.tensordot(lam, problem.Q, axes=1)
+        least = np.linalg.eigvalsh(H)[0]
+        assert p.meta["certified"] == bool(least >= -CERTIFICATE_TOL)
+        assert least == pytest.approx(certificate_margin(problem, lam), abs=1e-12)
+        if not p.meta["certified"]:
+            continue
+        n_certified += 1
+        # Dual bound d(lam) = min_y L(y, lam) = offset + lam.kappa - f(lam)^T H^+ f(lam)
+        # (H singular on the boundary: the pseudo-inverse; f(lam) is in its range at a
+        # KKT point). Zero gap: the energy times T**3.
+        g = lam @ problem.f
+        bound = problem.offset + lam @ problem.kappa - g @ np.linalg.pinv(H, rcond=1e-10) @ g
+        assert p.meta["energy"] * T**3 == pytest.approx(bound, rel=1e-9, abs=1e-12)
+    assert n_certified >= 4
+
+
+def test_failed_certification_falls_back_to_the_full_search(monkeypatch):
+    """Without stage 1 (no certificate ever), the full start set gives the same plan."""
+    fast = [
+        cf.plan(z0, zf, method="min_energy", total_duration=T)
+        for z0, zf, T in _random_problems(8, 2)
+    ]
+    monkeypatch.setattr(me_module, "CERTIFY_ITERATIONS", 0)
+    for p, (z0, zf, T) in zip(fast, _random_problems(8, 2), strict=True):
+        q = cf.plan(z0, zf, method="min_energy", total_duration=T)
+        assert q.meta["search_stage"] == 2
+        assert q.meta["energy"] == pytest.approx(p.meta["energy"], rel=1e-9)
+
+
+def test_fast_end_state_is_the_flow_bit_for_bit():
+    """The planner's end check evaluates exactly what PolynomialSegment.flow computes."""
+    rng = np.random.default_rng(3)
+    for k1, k2 in [(1, 1), (4, 8), (8, 8), (12, 3), (12, 12)]:
+        for _ in range(20):
+            seg = cf.PolynomialSegment(
+                0.0,
+                float(rng.uniform(0.5, 6.0)),
+                rng.normal(size=k1) * 10.0 ** rng.uniform(-2, 6),
+                rng.normal(size=k2) * 10.0 ** rng.uniform(-2, 6),
+            )
+            z0 = rng.normal(size=6) * 3.0
+            flow = seg.flow(z0, np.array([seg.duration]))[0]
+            np.testing.assert_array_equal(me_module._segment_end(seg, z0), flow)

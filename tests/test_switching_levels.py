@@ -397,3 +397,20 @@ def test_bracket_floor_is_below_the_line_cost_on_the_bracket(seed: int) -> None:
         least = min(f(float(v)) for v in np.linspace(lo, hi, 401))
         # A lower bound (1e-12: rounding of the five terms).
         assert floor <= least * (1 + 1e-12)
+
+
+def test_minimum_beside_the_bound_is_found() -> None:
+    """Regression: a line minimum between the last free grid level and the bound was missed.
+
+    On the line ``s1 = x2 = 0`` the cost has an interior minimum at ``s2 ~ 2.0711``, just
+    inside the bound 2.125; a 2,000,001-point scan of that line is the reference (its spacing
+    2e-6 puts it within ~1e-12 of the minimum of this smooth piece).
+    """
+    from chainedform.planners._levels import best_levels
+
+    x2, g2, d1, d3, w1, w2, b = 0.0, 0.625, 0.0, 3.25, 0.453, 0.359, 2.125
+    y = np.linspace(-b, b, 2_000_001)
+    scan = cost(displacements(np.zeros_like(y), y, x2, g2, d1, d3), w1, w2)
+    reference = float(np.nanmin(scan))
+    got = best_levels(x2, g2, d1, d3, w1=w1, w2=w2, bound=b).cost
+    assert got <= reference * (1 + 1e-9)

@@ -12,17 +12,20 @@ with ``Q_i`` symmetric and indefinite (only the ``a``-``b`` blocks are non-zero)
 KKT points solve ``H(lam) y + f(lam) = 0`` and ``c(y) = 0`` with
 ``H(lam) = I + sum lam_i Q_i`` and ``f(lam) = sum lam_i f_i``: ``n + 2``
 equations in ``(y, lam)``. The Lagrangian dual (``max_lam min_y``) has a gap
-on typical problems (e.g. the paper's example: bound 3.605, optimum 3.869),
+on many problems (e.g. the paper's example: bound 3.605, optimum 3.869),
 so the solver runs Newton's method on the KKT system from a fixed,
 deterministic set of multiplier starts (each with ``y = -H(lam)^-1 f(lam)``)
 and boundary starts (:mod:`._kkt_starts`), vectorised over starts, and keeps
 the feasible point of least energy (every feasible point's energy bounds the
 optimum from above, so no second-order test is needed to pick among them).
+A KKT point with ``H(lam) >= 0`` is a certified global minimum (zero gap,
+:func:`certificate_margin`); :func:`solve_kkt` can stop at the first one.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -31,8 +34,10 @@ from .._validation import FloatArray
 from ._legendre import EndConditionMaps
 
 __all__ = [
+    "CERTIFICATE_TOL",
     "KKTResult",
     "ReducedProblem",
+    "certificate_margin",
     "kkt_residual",
     "polish",
     "reduce_problem",
@@ -103,23 +108,64 @@ def reduce_problem(
     a01 = np.array([a0, (g[0] - x1 - v1 * T - alpha[0] * a0) / alpha[1]])
     b0 = T * (g[4] - v2)
     b01 = np.array([b0, (g[1] - x2 - v2 * T - alpha[0] * b0) / alpha[1]])
-    e0 = np.zeros(K)
-    e0[0] = 1.0
-    rows = (
-        (maps.N, x2 * alpha + v2 * T * maps.nu, g[2] - x3 - v3 * T),
-        (maps.M, x2 * e0 + v2 * T * maps.mu, T * (g[5] - v3)),
+    N, M = maps.N, maps.M
+    # c = b^T B a + p . a - r with a = (a01, ya), b = (b01, yb), for (B, p, r) =
+    # (N, x2 alpha + v2 T nu, g3 - x3 - v3 T) and (M, x2 e_0 + v2 T mu, T (g6 - v3)).
+    pN = x2 * alpha + v2 * T * maps.nu
+    pM = v2 * T * maps.mu
+    pM[0] += x2
+    f = np.empty((2, 2 * m))
+    f[0, :m] = 0.5 * (b01 @ N[:2, 2:] + pN[2:])
+    f[0, m:] = 0.5 * (N[2:, :2] @ a01)
+    f[1, :m] = 0.5 * (b01 @ M[:2, 2:] + pM[2:])
+    f[1, m:] = 0.5 * (M[2:, :2] @ a01)
+    kappa = np.array(
+        [
+            b01 @ N[:2, :2] @ a01 + pN[:2] @ a01 - (g[2] - x3 - v3 * T),
+            b01 @ M[:2, :2] @ a01 + pM[:2] @ a01 - T * (g[5] - v3),
+        ]
     )
+    return ReducedProblem(_quadratic_part(maps), f, kappa, float(a01 @ a01 + b01 @ b01), a01, b01)
+
+
+@lru_cache(maxsize=32)
+def _quadratic_part(maps: EndConditionMaps) -> FloatArray:
+    """``Q`` of the reduced problem (independent of the states and the duration), read-only."""
+    m = maps.n_coefficients - 2
     Q = np.zeros((2, 2 * m, 2 * m))
-    f = np.zeros((2, 2 * m))
-    kappa = np.zeros(2)
-    for i, (B, p, r) in enumerate(rows):
-        # c = b^T B a + p . a - r with a = (a01, ya), b = (b01, yb).
+    for i, B in enumerate((maps.N, maps.M)):
         Q[i, :m, m:] = 0.5 * B[2:, 2:].T
         Q[i, m:, :m] = 0.5 * B[2:, 2:]
-        f[i, :m] = 0.5 * (B[:2, 2:].T @ b01 + p[2:])
-        f[i, m:] = 0.5 * (B[2:, :2] @ a01)
-        kappa[i] = b01 @ B[:2, :2] @ a01 + p[:2] @ a01 - r
-    return ReducedProblem(Q, f, kappa, float(a01 @ a01 + b01 @ b01), a01, b01)
+    Q.setflags(write=False)
+    return Q
+
+
+#: Matrices derived from ``Q`` for :func:`solve_kkt`, keyed by ``id(Q)`` (the cached ``Q``
+#: of :func:`_quadratic_part` is shared by every problem of one basis size).
+_DERIVED: dict[int, tuple[FloatArray, tuple[FloatArray, FloatArray]]] = {}
+
+#: Signs of the adjugate of a 2 x 2 matrix ``[[a, b], [c, d]] -> [[d, -b], [-c, a]]``.
+_ADJUGATE_SIGNS = np.array([[1.0, -1.0], [-1.0, 1.0]])
+
+
+def _derived(Q: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """``[Q_1 | Q_2]`` (n, 2n) and the blocks ``B_i`` flattened (2, m*m).
+
+    ``B = lam_1 B_1 + lam_2 B_2`` (one product ``lam @ B_flat``) is the lower-left
+    block of ``H(lam)``.
+    """
+    hit = _DERIVED.get(id(Q))
+    if hit is not None and hit[0] is Q:
+        return hit[1]
+    m = Q.shape[1] // 2
+    out = (
+        np.concatenate([Q[0], Q[1]], axis=1),
+        np.stack([Q[0, m:, :m].ravel(), Q[1, m:, :m].ravel()]),
+    )
+    if len(_DERIVED) >= 32:
+        _DERIVED.clear()
+    _DERIVED[id(Q)] = (Q, out)
+    return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -137,6 +183,10 @@ class KKTResult:
         Starts tried and starts that reached a KKT point.
     iterations : int
         Newton iterations of the batch (the slowest start).
+    certified : bool
+        ``H(multipliers) >= 0`` (to :data:`CERTIFICATE_TOL`): a certified global minimum.
+    residual : float
+        :func:`kkt_residual` at ``(y, multipliers)`` when known (after :func:`polish`).
     """
 
     y: FloatArray
@@ -145,6 +195,8 @@ class KKTResult:
     n_starts: int
     n_converged: int
     iterations: int
+    certified: bool = False
+    residual: float = float("nan")
 
 
 def _solve_batch(A: FloatArray, rhs: FloatArray) -> FloatArray:
@@ -191,13 +243,15 @@ def solve_kkt(
     *,
     max_iter: int = 25,
     rtol: float = 1e-12,
+    certify: bool = False,
 ) -> KKTResult | None:
     """Newton's method on the KKT system from every multiplier start at once.
 
     Each step solves ``[[H, W], [W^T, 0]] (dy, dlam) = -(H y + f, c / 2)``
     (``W`` has columns ``Q_i y + f_i``) through the block structure of
     ``H = [[I, B^T], [B, I]]``: one ``(K - 2)``-square solve with three
-    right-hand sides and a 2 x 2 Schur complement.
+    right-hand sides and a 2 x 2 Schur complement. Converged starts are frozen;
+    every array keeps the batch shape (no per-iteration compaction).
 
     Parameters
     ----------
@@ -211,79 +265,106 @@ def solve_kkt(
     rtol : float
         A start has converged when every KKT residual is below
         ``rtol * (1 + max abs(kappa) + |y|**2)``.
+    certify : bool
+        Stop as soon as the best converged point carries the global certificate
+        ``H(lam) >= 0`` (:func:`certificate_margin` above ``-CERTIFICATE_TOL``).
 
     Returns
     -------
     KKTResult or None
         ``None`` if no start converged.
     """
-    Q0, Q1 = problem.Q
-    f0, f1 = problem.f
-    m = problem.n_free // 2
-    B0, B1 = Q0[m:, :m], Q1[m:, :m]
+    n = problem.n_free
+    m = n // 2
+    Q, f = problem.Q, problem.f
+    # One (n, 2n) product gives both Q_i y, one (2, m*m) product the blocks B.
+    Qcat, Bflat = _derived(Q)
+    eye = np.eye(m)
+    kappa_half = 0.5 * problem.kappa
     lam = np.array(starts, dtype=np.float64)
-    S = lam.shape[0]
+    n_starts = lam.shape[0]
     y = stationary_point(problem, lam) if y_starts is None else np.array(y_starts, dtype=float)
     scale0 = 1.0 + float(np.max(np.abs(problem.kappa)))
-    active = np.ones(S, dtype=bool)
-    converged = np.zeros(S, dtype=bool)
+    bound = 1e12 * scale0
+    # The working set holds the active starts only: a converged start is recorded (if it
+    # is the best so far) and dropped, a failed step (non-finite or exploding) drops it.
+    n_converged, best_obj, certified = 0, np.inf, False
+    best_y, best_lam = y[:0], lam[:0]
     iterations = 0
-    for iterations in range(1, max_iter + 1):  # noqa: B007  (reported below)
-        idx = np.flatnonzero(active)
-        if idx.size == 0:
-            break
-        ya, la = y[idx], lam[idx]
-        w0 = ya @ Q0 + f0
-        w1 = ya @ Q1 + f1
-        l0, l1 = la[:, 0, None], la[:, 1, None]
-        r = ya + l0 * w0 + l1 * w1
-        # c_i / 2 = (y.(Q_i y + 2 f_i) + kappa_i) / 2; halved so that the KKT matrix is symmetric.
-        c0 = 0.5 * (np.einsum("sj,sj->s", ya, w0 + f0) + problem.kappa[0])
-        c1 = 0.5 * (np.einsum("sj,sj->s", ya, w1 + f1) + problem.kappa[1])
-        tol = rtol * (scale0 + np.einsum("sj,sj->s", ya, ya))
-        err = np.maximum(np.max(np.abs(r), axis=1), np.maximum(np.abs(c0), np.abs(c1)))
-        done = err <= tol
-        if np.any(done):
-            converged[idx[done]] = True
-            active[idx[done]] = False
-            keep = ~done
-            if not np.any(keep):
+    with np.errstate(all="ignore"):
+        for iterations in range(1, max_iter + 1):  # noqa: B007  (reported below)
+            S = lam.shape[0]
+            if S == 0:
                 break
-            idx, ya, la, r = idx[keep], ya[keep], la[keep], r[keep]
-            w0, w1, c0, c1 = w0[keep], w1[keep], c0[keep], c1[keep]
-        B = la[:, 0, None, None] * B0 + la[:, 1, None, None] * B1
-        with np.errstate(all="ignore"):
-            X = _solve_h(B, np.stack([w0, w1, r], axis=-1))  # H^-1 [w0, w1, r]
-        # Schur complement S2 = W^T H^-1 W (2 x 2), inverted explicitly.
-        s00 = np.einsum("sj,sj->s", w0, X[:, :, 0])
-        s01 = np.einsum("sj,sj->s", w0, X[:, :, 1])
-        s11 = np.einsum("sj,sj->s", w1, X[:, :, 1])
-        g0 = c0 - np.einsum("sj,sj->s", w0, X[:, :, 2])
-        g1 = c1 - np.einsum("sj,sj->s", w1, X[:, :, 2])
-        det = s00 * s11 - s01 * s01
-        with np.errstate(all="ignore"):
-            d0 = (s11 * g0 - s01 * g1) / det
-            d1 = (s00 * g1 - s01 * g0) / det
-            dy = -X[:, :, 2] - X[:, :, 0] * d0[:, None] - X[:, :, 1] * d1[:, None]
-            y_new = ya + dy
-            bad = ~(np.all(np.isfinite(dy), axis=1) & np.isfinite(d0) & np.isfinite(d1))
-            bad |= ~(np.einsum("sj,sj->s", y_new, y_new) <= 1e12 * scale0)
-        y[idx] = np.where(bad[:, None], ya, y_new)
-        lam[idx] = np.where(bad[:, None], la, la + np.stack([d0, d1], axis=1))
-        active[idx[bad]] = False
-    if not np.any(converged):
+            W = (y @ Qcat).reshape(S, 2, n) + f  # rows Q_i y + f_i
+            r = y + (lam[:, None, :] @ W)[:, 0]
+            # c_i / 2 = (y.(Q_i y + 2 f_i) + kappa_i) / 2, halved: the KKT matrix is symmetric.
+            c = 0.5 * ((W + f) @ y[:, :, None])[:, :, 0] + kappa_half
+            yy = np.square(y).sum(axis=1)
+            err = np.abs(np.concatenate([r, c], axis=1)).max(axis=1)
+            done = err <= rtol * (scale0 + yy)
+            if done.any():
+                n_converged += int(np.count_nonzero(done))
+                obj = np.where(done, yy, np.inf)
+                k = int(np.argmin(obj))
+                if obj[k] < best_obj:
+                    best_obj, best_y, best_lam = float(obj[k]), y[k].copy(), lam[k].copy()
+                    if certify and certificate_margin(problem, best_lam) >= -CERTIFICATE_TOL:
+                        certified = True
+                        break
+                keep = ~done
+                if not keep.any():
+                    break
+                y, lam, W, r, c = y[keep], lam[keep], W[keep], r[keep], c[keep]
+                S = lam.shape[0]
+            B = (lam @ Bflat).reshape(S, m, m)
+            Bt = B.transpose(0, 2, 1)
+            A = eye - Bt @ B
+            R = np.concatenate([W, r[:, None, :]], axis=1).transpose(0, 2, 1)  # (S, n, 3)
+            u, v = R[:, :m], R[:, m:]
+            p = _solve_batch(A, u - Bt @ v)
+            X = np.concatenate([p, v - B @ p], axis=1)  # H^-1 [w0, w1, r]
+            G = W @ X  # (S, 2, 3): W^T H^-1 [W, r]
+            # dlam = S2^-1 (c/2 - W^T H^-1 r) with S2 = G[:, :, :2] by its adjugate.
+            det = G[:, 0, 0] * G[:, 1, 1] - G[:, 0, 1] * G[:, 1, 0]
+            adj = G[:, ::-1, 1::-1] * _ADJUGATE_SIGNS
+            d = (adj @ (c - G[:, :, 2])[:, :, None])[:, :, 0] / det[:, None]
+            y = y - X[:, :, 2] - (X[:, :, :2] @ d[:, :, None])[:, :, 0]
+            lam = lam + d
+            ok = np.isfinite(d[:, 0] + d[:, 1]) & (np.square(y).sum(axis=1) <= bound)
+            if not ok.all():
+                y, lam = y[ok], lam[ok]
+    if n_converged == 0:
         return None
-    objective = np.einsum("sj,sj->s", y, y) + problem.offset
-    objective[~converged] = np.inf
-    best = int(np.argmin(objective))
     return KKTResult(
-        y[best].copy(),
-        lam[best].copy(),
-        float(objective[best]),
-        S,
-        int(np.count_nonzero(converged)),
+        best_y,
+        best_lam,
+        best_obj + problem.offset,
+        n_starts,
+        n_converged,
         iterations,
+        certified,
     )
+
+
+#: Tolerance of the global certificate: ``H(lam) >= -CERTIFICATE_TOL I``. For any feasible
+#: ``y``, ``|y|**2 >= |y*|**2 - CERTIFICATE_TOL |y - y*|**2``, and the candidates that
+#: matter have ``|y - y*|**2 <= 4 |y*|**2``: a relative loss of at most ``4e-10``.
+CERTIFICATE_TOL = 1e-10
+
+
+def certificate_margin(problem: ReducedProblem, lam: ArrayLike) -> float:
+    """Least eigenvalue of ``H(lam) = [[I, B^T], [B, I]]``, i.e. ``1 - sigma_max(B)``.
+
+    A KKT point ``(y, lam)`` with ``H(lam) >= 0`` is a global minimum: ``y``
+    minimises the convex Lagrangian ``L(., lam)``, whose value there equals the
+    objective, and ``L(y', lam) = |y'|**2 + offset`` for every feasible ``y'``
+    (zero duality gap: the Lagrangian dual bound is attained).
+    """
+    lam = np.asarray(lam, dtype=np.float64)
+    m = problem.n_free // 2
+    B = lam[0] * problem.Q[0, m:, :m] + lam[1] * problem.Q[1, m:, :m]
+    return 1.0 - float(np.sqrt(max(0.0, float(np.linalg.eigvalsh(B.T @ B)[-1]))))
 
 
 def kkt_residual(problem: ReducedProblem, y: ArrayLike, lam: ArrayLike) -> float:
@@ -296,28 +377,40 @@ def kkt_residual(problem: ReducedProblem, y: ArrayLike, lam: ArrayLike) -> float
 
 
 def polish(problem: ReducedProblem, result: KKTResult, *, n_steps: int = 3) -> KKTResult:
-    """Up to ``n_steps`` more full Newton steps on the chosen KKT point, kept while they help."""
+    """Up to ``n_steps`` more full Newton steps on the chosen KKT point, kept while they help.
+
+    Stops early once the residual is at rounding level (``1e-15`` relative to
+    ``1 + max abs(kappa) + |y|**2``), where a further step cannot help.
+    """
     y, lam = result.y.copy(), result.multipliers.copy()
     n = y.size
-    best = kkt_residual(problem, y, lam)
+    Q, f, kappa = problem.Q, problem.f, problem.kappa
+    Qcat = _derived(Q)[0]
+    J = np.zeros((n + 2, n + 2))
+
+    def residual(y: FloatArray, lam: FloatArray) -> tuple[FloatArray, FloatArray, float]:
+        W = (y @ Qcat).reshape(2, n) + f
+        F = np.concatenate([y + lam @ W, 0.5 * ((W + f) @ y + kappa)])
+        # The metric of kkt_residual: c itself, not c / 2.
+        return W, F, max(float(np.abs(F[:n]).max()), 2.0 * float(np.abs(F[n:]).max()))
+
+    W, F, best = residual(y, lam)
+    floor = 1e-15 * (1.0 + float(np.max(np.abs(kappa))) + float(y @ y))
     for _ in range(n_steps):
-        if best == 0.0:
+        if best <= floor:
             break
-        W = (np.einsum("ijk,k->ij", problem.Q, y) + problem.f).T  # (n, 2)
-        J = np.zeros((n + 2, n + 2))
-        J[:n, :n] = np.eye(n) + np.tensordot(lam, problem.Q, axes=1)
-        J[:n, n:] = W
-        J[n:, :n] = W.T
-        F = np.concatenate([y + W @ lam, 0.5 * problem.residuals(y)])
+        J[:n, :n] = np.eye(n) + lam[0] * Q[0] + lam[1] * Q[1]
+        J[:n, n:] = W.T
+        J[n:, :n] = W
         try:
             step = np.linalg.solve(J, -F)
         except np.linalg.LinAlgError:
             break
         y_new, lam_new = y + step[:n], lam + step[n:]
-        res = kkt_residual(problem, y_new, lam_new)
+        W_new, F_new, res = residual(y_new, lam_new)
         if not res < best:
             break
-        y, lam, best = y_new, lam_new, res
+        y, lam, W, F, best = y_new, lam_new, W_new, F_new, res
     return KKTResult(
         y,
         lam,
@@ -325,4 +418,6 @@ def polish(problem: ReducedProblem, result: KKTResult, *, n_steps: int = 3) -> K
         result.n_starts,
         result.n_converged,
         result.iterations,
+        result.certified,
+        best,
     )
