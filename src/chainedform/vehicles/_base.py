@@ -28,6 +28,7 @@ __all__ = [
     "Sketch",
     "Vehicle",
     "angle_acceleration",
+    "check_accelerations",
     "check_physical",
     "tan_acceleration",
 ]
@@ -140,6 +141,14 @@ class Vehicle(Protocol):
     def sketch(self, q: ArrayLike) -> Sketch:
         """Drawing of the vehicle in one physical state ``q`` of shape ``(6,)``."""
         ...
+
+
+def check_accelerations(acc: ArrayLike, name: str = "acc") -> FloatArray:
+    """Validate physical accelerations ``(x'', y'', th'')``: finite, shape ``(..., 3)``."""
+    arr = as_float_array(acc, name)
+    if arr.ndim == 0 or arr.shape[-1] != 3:
+        raise ValueError(f"{name} must have shape (..., 3), got {arr.shape}")
+    return arr
 
 
 def check_physical(q: ArrayLike, name: str = "q") -> FloatArray:

@@ -24,11 +24,12 @@ from typing import ClassVar
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._validation import FloatArray, as_float_array, finite_float, positive_float
+from .._validation import FloatArray, finite_float, positive_float
 from ._base import (
     Glyph,
     Sketch,
     angle_acceleration,
+    check_accelerations,
     check_chained,
     check_inputs,
     check_physical,
@@ -139,9 +140,7 @@ class PVTOL:
             Second derivatives of the chained coordinates (the exact tangent map).
         """
         q = check_physical(q, "q")
-        acc = as_float_array(acc, "acc")
-        if acc.ndim == 0 or acc.shape[-1] != 3:
-            raise ValueError(f"acc must have shape (..., 3), got {acc.shape}")
+        acc = check_accelerations(acc)
         e = self.eps
         th, th_d = q[..., 2], q[..., 5]
         c, s = np.cos(th), np.sin(th)
