@@ -5,7 +5,6 @@ See :mod:`chainedform.planners._levels` for why the minima lie on these lines.
 
 from __future__ import annotations
 
-import itertools
 import math
 from collections.abc import Callable
 
@@ -179,23 +178,16 @@ def _minimise_on_lines(
             i_hi = int(np.searchsorted(y_row, y_c, side="right"))
             lo = float(y_row[i_lo - 1]) if i_lo > 0 else y_c
             hi = float(y_row[i_hi]) if i_hi < n_pts else y_c
-            # A cusp inside the bracket (evaluated exactly above) splits it: the cost is
-            # smooth between cusps, and an interior minimum may sit right beside one.
-            inner = sorted(yc for yc, _ in cusps[r] if lo < yc < hi)
-            edges = [lo, *inner, hi]
-            for a, z in itertools.pairwise(edges):
-                if not z > a:
-                    continue
-                if best is not None and _bracket_floor(
-                    wk, fx, a, z, x2, g2, d1_total, d3_total, w1, w2
-                ) > best[0] * (1.0 + 1e-12):
-                    continue  # nothing in this piece can beat the best point found so far
-                f = line_costs[r]
-                y0 = y_c if a < y_c < z else 0.5 * (a + z)
-                v0 = v_rc if y0 == y_c else f(y0)
-                yk, vk = _golden(f, a, z, y0, v0)
-                if best is None or vk < best[0]:
-                    best = (vk, fx, yk) if wk == 0 else (vk, yk, fx)
+            # the shoulder of a cusp evaluated exactly (the bound is a candidate, not a cusp)
+            if any(lo <= yc <= hi and vc <= v_rc for yc, vc in cusps[r] if abs(yc) != b):
+                continue
+            if best is not None and _bracket_floor(
+                wk, fx, lo, hi, x2, g2, d1_total, d3_total, w1, w2
+            ) > best[0] * (1.0 + 1e-12):
+                continue  # nothing in this bracket can beat the best point found so far
+            yk, vk = _golden(line_costs[r], lo, hi, y_c, v_rc)
+            if best is None or vk < best[0]:
+                best = (vk, fx, yk) if wk == 0 else (vk, yk, fx)
     if best is None or not math.isfinite(best[0]):
         return None
     return best[1], best[2]
