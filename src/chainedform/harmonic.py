@@ -6,7 +6,9 @@ On a segment of duration ``T`` with ``w = 2 pi / T``::
 
 ``xi1`` and ``xi2`` oscillate, ``xi_i(tau) = xi_i(0) + xi_i'(0) tau + a_i (1 - cos(w tau))``,
 and come back to their start values and velocities after the period (from
-rest). Integrating ``xi3'' = xi2 u1`` in closed form from any ``z0``::
+rest). On the paper's system, integrating ``xi3'' = xi2 u1`` from any ``z0`` gives
+(the flow itself is computed by the exact engine of :mod:`chainedform._flow`, on
+every chained form)::
 
     xi3'(tau) = v3 + a1 w (x2 + a2) sin(w tau) + a1 v2 (w tau sin(w tau) + cos(w tau) - 1)
                 - a1 a2 (w**2 tau / 2 + w sin(2 w tau) / 4)
@@ -25,20 +27,22 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike
 
+from ._flow import InputPiece
 from ._validation import FloatArray, finite_float, positive_float
 from .errors import PlanFormatError
-from .segments import register_segment_kind
+from .model import ChainedForm
+from .segments import SegmentBase, register_segment_kind
 
 __all__ = ["HarmonicSegment"]
 
 
 @dataclass(frozen=True)
-class HarmonicSegment:
+class HarmonicSegment(SegmentBase):
     """Both inputs ``a_i w**2 cos(w tau)`` with ``w = 2 pi / duration`` (one period).
 
     Parameters
@@ -67,45 +71,25 @@ class HarmonicSegment:
         return "harmonic"
 
     @property
-    def end(self) -> float:
-        return self.start + self.duration
-
-    @property
     def frequency(self) -> float:
         """Angular frequency ``w = 2 pi / T`` in rad/s."""
         return 2.0 * np.pi / self.duration
 
-    def inputs(self, tau: ArrayLike) -> FloatArray:
-        """Inputs at local times ``tau`` (s), shape ``tau.shape + (2,)``."""
-        w = self.frequency
-        c = np.cos(w * np.asarray(tau, dtype=np.float64)) * w * w
-        return np.stack([self.a1 * c, self.a2 * c], axis=-1)
+    def describe(self) -> str:
+        """``"harmonic"``."""
+        return "harmonic"
 
-    def flow(self, z0: ArrayLike, tau: ArrayLike) -> FloatArray:
-        """Exact states from ``z0`` (6,) at local times ``tau``, ``tau.shape + (6,)``."""
-        x1, x2, x3, v1, v2, v3 = np.asarray(z0, dtype=np.float64)
-        t = np.asarray(tau, dtype=np.float64)
-        w, a1, a2 = self.frequency, self.a1, self.a2
-        c, s = np.cos(w * t), np.sin(w * t)
-        out = np.empty((*t.shape, 6))
-        out[..., 0] = x1 + v1 * t + a1 * (1.0 - c)
-        out[..., 1] = x2 + v2 * t + a2 * (1.0 - c)
-        out[..., 3] = v1 + a1 * w * s
-        out[..., 4] = v2 + a2 * w * s
-        out[..., 5] = (
-            v3
-            + a1 * w * (x2 + a2) * s
-            + a1 * v2 * (w * t * s + c - 1.0)
-            - a1 * a2 * (w * w * t / 2.0 + w * np.sin(2.0 * w * t) / 4.0)
-        )
-        out[..., 2] = (
-            x3
-            + v3 * t
-            + a1 * (x2 + a2) * (1.0 - c)
-            + a1 * v2 * (2.0 * s / w - t * c - t)
-            - a1 * a2 * (w * w * t * t / 4.0 + (1.0 - np.cos(2.0 * w * t)) / 8.0)
-        )
-        return out
+    @cached_property
+    def _pieces(self) -> tuple[InputPiece, ...]:
+        w2 = self.frequency**2
+        # cos(2 pi x) = (e^(i 2 pi x) + e^(-i 2 pi x)) / 2
+        u1 = np.array([[0.5, 0.0, 0.5]]) * self.a1 * w2
+        u2 = np.array([[0.5, 0.0, 0.5]]) * self.a2 * w2
+        return (InputPiece(0.0, self.duration, u1, u2, 2.0 * np.pi),)
+
+    def input_pieces(self) -> tuple[InputPiece, ...]:
+        """One piece: both inputs one cosine period."""
+        return self._pieces
 
     def energy(self) -> float:
         """Exact ``integral (u1**2 + u2**2) = (a1**2 + a2**2) w**4 T / 2``."""
@@ -128,7 +112,9 @@ class HarmonicSegment:
         }
 
     @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> HarmonicSegment:
+    def from_dict(
+        cls, data: Mapping[str, Any], model: ChainedForm | None = None
+    ) -> HarmonicSegment:
         """Read the dictionary written by :meth:`to_dict`."""
         try:
             return cls(data["start"], data["duration"], data["a1"], data["a2"])

@@ -3,17 +3,21 @@
 Plan file schema (``version`` 1)::
 
     {"format": "chainedform.plan", "version": 1,
-     "start": [z1, ..., z6],
+     "model": {"order": k, "length": n},
+     "start": [z1, ..., z_{n k}],
      "phases": [{"kind": "rest_to_rest", "input": 1 or 2, "start": t0,
                  "duration": T, "displacement": D, "profile": "sinusoid"}, ...],
      "meta": {...}}
 
-``kind`` defaults to ``"rest_to_rest"`` when absent; other segment kinds carry
-their own keys (see :func:`chainedform.segments.register_segment_kind`). Floats
-are written with ``repr`` precision, so a round trip is exact. Files of another
-format or of a newer version are refused with :class:`~chainedform.errors.PlanFormatError`.
+``model`` is absent for the paper's system (order 2, length 3), and a file
+without it is read as that system. ``kind`` defaults to ``"rest_to_rest"``
+when absent; other segment kinds carry their own keys (see
+:func:`chainedform.segments.register_segment_kind`). Floats are written with
+``repr`` precision, so a round trip is exact. Files of another format or of a
+newer version are refused with :class:`~chainedform.errors.PlanFormatError`.
 
-CSV columns: ``t,z1,z2,z3,z4,z5,z6,u1,u2`` (inputs right-continuous).
+CSV columns: ``t,z1,...,z{n_states},u1,u2`` (inputs right-continuous); for the
+paper's system ``t,z1,z2,z3,z4,z5,z6,u1,u2``.
 """
 
 from __future__ import annotations
@@ -27,7 +31,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ._schema import PLAN_FORMAT, PLAN_VERSION
 from .errors import PlanFormatError
+from .model import SECOND_ORDER, ChainedForm
 from .plans import Plan
 from .segments import segment_from_dict
 
@@ -35,6 +41,7 @@ __all__ = [
     "CSV_COLUMNS",
     "PLAN_FORMAT",
     "PLAN_VERSION",
+    "csv_columns",
     "load_plan",
     "plan_from_dict",
     "plan_to_dict",
@@ -42,36 +49,17 @@ __all__ = [
     "write_csv",
 ]
 
-PLAN_FORMAT = "chainedform.plan"
-PLAN_VERSION = 1
 CSV_COLUMNS = ("t", "z1", "z2", "z3", "z4", "z5", "z6", "u1", "u2")
 
 
-def _jsonable(value: Any) -> Any:
-    if isinstance(value, Mapping):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _jsonable(value.tolist())
-    if isinstance(value, np.generic):
-        return value.item()
-    return value
+def csv_columns(model: ChainedForm = SECOND_ORDER) -> tuple[str, ...]:
+    """CSV header of a plan of ``model``: ``t``, the states, ``u1``, ``u2``."""
+    return ("t", *model.state_names, "u1", "u2")
 
 
 def plan_to_dict(plan: Plan) -> dict[str, Any]:
     """The plan as a JSON-compatible dictionary (schema in the module docstring)."""
-    out: dict[str, Any] = {
-        "format": PLAN_FORMAT,
-        "version": PLAN_VERSION,
-        "start": [float(v) for v in plan.start],
-        "phases": [seg.to_dict() for seg in plan.segments],
-    }
-    if not plan.segments:
-        out["t0"] = plan.t0
-    if plan.meta:
-        out["meta"] = _jsonable(plan.meta)
-    return out
+    return plan.to_dict()
 
 
 def plan_from_dict(data: Any) -> Plan:
@@ -94,6 +82,12 @@ def plan_from_dict(data: Any) -> Plan:
             f"unsupported plan version {version!r}; this chainedform reads version "
             f"{PLAN_VERSION} (upgrade chainedform to read newer files)"
         )
+    model = SECOND_ORDER
+    if "model" in data:
+        try:
+            model = ChainedForm.from_dict(data["model"])
+        except (TypeError, ValueError) as exc:
+            raise PlanFormatError(f"malformed 'model' entry: {exc}") from None
     for key in ("start", "phases"):
         if key not in data:
             raise PlanFormatError(f"plan file lacks the key {key!r}")
@@ -101,12 +95,13 @@ def plan_from_dict(data: Any) -> Plan:
     if not isinstance(phases, list):
         raise PlanFormatError(f"'phases' must be a list, got {type(phases).__name__}")
     try:
-        segments = tuple(segment_from_dict(p) for p in phases)
+        segments = tuple(segment_from_dict(p, model) for p in phases)
         return Plan(
             np.asarray(data["start"], dtype=np.float64),
             segments,
             t0=float(data.get("t0", 0.0)),
             meta=dict(data.get("meta", {})) or None,
+            model=model,
         )
     except PlanFormatError:
         raise
@@ -142,7 +137,7 @@ def load_plan(path: str | os.PathLike[str]) -> Plan:
 def write_csv(
     plan: Plan, path: str | os.PathLike[str], *, t: ArrayLike | None = None, n: int = 501
 ) -> Path:
-    """Write the exact time series of ``plan`` to CSV (columns :data:`CSV_COLUMNS`).
+    """Write the exact time series of ``plan`` to CSV (columns :func:`csv_columns`).
 
     Parameters
     ----------
@@ -156,5 +151,12 @@ def write_csv(
     times = plan.time_grid(n) if t is None else np.asarray(t, dtype=np.float64).reshape(-1)
     table = np.column_stack([times, plan.states(times), plan.inputs(times)])
     target = Path(path)
-    np.savetxt(target, table, delimiter=",", header=",".join(CSV_COLUMNS), comments="", fmt="%.17g")
+    np.savetxt(
+        target,
+        table,
+        delimiter=",",
+        header=",".join(csv_columns(plan.model)),
+        comments="",
+        fmt="%.17g",
+    )
     return target

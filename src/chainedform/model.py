@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ._validation import FloatArray, as_float_array
+from .errors import NotAtRestError
 
 __all__ = ["SECOND_ORDER", "ChainedForm"]
 
@@ -25,6 +26,9 @@ __all__ = ["SECOND_ORDER", "ChainedForm"]
 @dataclass(frozen=True)
 class ChainedForm:
     """A chained-form system ``xi^(order) = (u1, u2, xi2 u1, ..., xi_{n-1} u1)``.
+
+    Order 1 is the kinematic chained form (unicycle ``length=3``, car ``length=4``,
+    n-trailer systems); order 2 with length 3 is the paper's system.
 
     Parameters
     ----------
@@ -38,10 +42,71 @@ class ChainedForm:
     length: int = 3
 
     def __post_init__(self) -> None:
-        if not isinstance(self.order, int) or self.order < 1:
-            raise ValueError(f"order must be an integer >= 1, got {self.order!r}")
-        if not isinstance(self.length, int) or self.length < 3:
-            raise ValueError(f"length must be an integer >= 3, got {self.length!r}")
+        for name, low in (("order", 1), ("length", 3)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+                raise TypeError(f"ChainedForm {name} must be an integer >= {low}, got {value!r}")
+            if value < low:
+                raise ValueError(f"ChainedForm {name} must be an integer >= {low}, got {value!r}")
+            object.__setattr__(self, name, int(value))
+
+    def __str__(self) -> str:
+        return f"ChainedForm(order={self.order}, length={self.length})"
+
+    @property
+    def is_paper(self) -> bool:
+        """Whether this is the paper's second-order chain of length 3."""
+        return self.order == 2 and self.length == 3
+
+    def to_dict(self) -> dict[str, int]:
+        """``{"order": k, "length": n}`` (the ``"model"`` entry of plan files)."""
+        return {"order": self.order, "length": self.length}
+
+    @classmethod
+    def from_dict(cls, data: object) -> ChainedForm:
+        """Read ``{"order": k, "length": n}``; ``ValueError``/``TypeError`` on anything else."""
+        if not isinstance(data, dict) or set(data) != {"order", "length"}:
+            raise ValueError(
+                "a model must be an object with exactly the keys 'order' and 'length', got "
+                f"{data!r}"
+            )
+        return cls(order=data["order"], length=data["length"])
+
+    def state(self, value: ArrayLike, name: str = "state", *, at_rest: bool = False) -> FloatArray:
+        """Validate a state given as ``length`` positions (at rest) or ``n_states`` numbers.
+
+        Parameters
+        ----------
+        value : array_like, shape (..., length) or (..., n_states)
+        name : str
+            Argument name for error messages.
+        at_rest : bool
+            Require zero derivatives (raises :class:`~chainedform.NotAtRestError`).
+
+        Returns
+        -------
+        ndarray, shape (..., n_states)
+            A new array (positions are completed with zero derivatives).
+        """
+        arr = as_float_array(value, name)
+        n = self.length
+        if arr.ndim == 0 or arr.shape[-1] not in (n, self.n_states):
+            full = "" if n == self.n_states else f" or (..., {self.n_states}) (a full state)"
+            raise ValueError(
+                f"{name} must have shape (..., {n}) (positions){full} for {self}, got shape "
+                f"{arr.shape}"
+            )
+        if arr.shape[-1] == self.n_states and n != self.n_states:
+            if at_rest and np.any(arr[..., n:] != 0.0):
+                raise NotAtRestError(
+                    f"{name} must be at rest (all derivatives zero) here, got derivatives "
+                    f"{arr[..., n:].tolist() if arr.size <= 24 else 'with non-zero entries'}; "
+                    f"give the {n} positions only"
+                )
+            return np.array(arr, dtype=np.float64)
+        out = np.zeros((*arr.shape[:-1], self.n_states))
+        out[..., :n] = arr
+        return out
 
     @property
     def n_states(self) -> int:

@@ -1,8 +1,10 @@
 """Plans: a start state followed by contiguous segments, evaluated exactly.
 
-Array conventions: states have shape ``(..., 6)`` ordered
-``(xi1, xi2, xi3, xi1', xi2', xi3')``, inputs ``(..., 2)`` ordered ``(u1, u2)``;
-evaluating at times ``t`` of shape ``S`` returns ``S + (6,)`` or ``S + (2,)``.
+A plan knows its :class:`~chainedform.ChainedForm` (``plan.model``; the paper's
+second-order chain of length 3 by default). Array conventions: states have shape
+``(..., model.n_states)`` in the model's order (for the paper's system
+``(xi1, xi2, xi3, xi1', xi2', xi3')``), inputs ``(..., 2)`` ordered ``(u1, u2)``;
+evaluating at times ``t`` of shape ``S`` returns ``S + (n_states,)`` or ``S + (2,)``.
 
 Inputs are **right-continuous** at switching times: at a time where one segment
 ends and the next begins, :meth:`Plan.inputs` returns the next segment's value;
@@ -14,7 +16,7 @@ from __future__ import annotations
 
 import bisect
 import math
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Any
@@ -22,7 +24,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ._schema import PLAN_FORMAT, PLAN_VERSION, jsonable
 from ._validation import FloatArray, as_float_array
+from .model import SECOND_ORDER, ChainedForm
 from .segments import Segment
 
 __all__ = ["Plan"]
@@ -37,7 +41,7 @@ class Plan:
 
     Parameters
     ----------
-    start : array_like, shape (6,)
+    start : array_like, shape (model.n_states,)
         State at the first segment's start time.
     segments : sequence of Segment
         Contiguous segments (each starts where the previous one ends). May be
@@ -45,27 +49,42 @@ class Plan:
     t0 : float, optional
         Start time when ``segments`` is empty; otherwise taken from the first segment.
     meta : dict, optional
-        Free-form metadata (method, options, goal), written to plan files.
+        Metadata (method, options, goal), written to plan files.
+    model : ChainedForm, optional
+        The chained form the plan drives (default: the paper's system).
     """
 
     start: FloatArray
     segments: tuple[Segment, ...]
     t0: float = 0.0
     meta: dict[str, Any] | None = None
+    model: ChainedForm = SECOND_ORDER
 
     def __post_init__(self) -> None:
         try:
             start = np.array(self.start, dtype=np.float64)  # a private, read-only copy
         except (TypeError, ValueError):
             start = as_float_array(self.start, "start")  # raises the readable error
-        if start.shape != (6,):
-            raise ValueError(f"start must have shape (6,), got {start.shape}")
-        if not all(map(math.isfinite, start.tolist())):  # faster than numpy for 6 numbers
+        if not isinstance(self.model, ChainedForm):
+            raise TypeError(f"model must be a ChainedForm, got {type(self.model).__name__}")
+        n_states = self.model.n_states
+        if start.shape != (n_states,):
+            raise ValueError(
+                f"start must have shape ({n_states},) for {self.model}, got {start.shape}"
+            )
+        if not all(map(math.isfinite, start.tolist())):  # faster than numpy for a few numbers
             raise ValueError(f"start must contain only finite numbers, got {start.tolist()}")
         start.setflags(write=False)
         object.__setattr__(self, "start", start)
         segments = tuple(self.segments)
         object.__setattr__(self, "segments", segments)
+        for k, seg in enumerate(segments):
+            order = getattr(seg, "order", self.model.order)
+            if order != self.model.order:
+                raise ValueError(
+                    f"segment {k} is a phase of order {order} but the plan's model is "
+                    f"{self.model}; build the phases with order={self.model.order}"
+                )
         if segments:
             object.__setattr__(self, "t0", float(segments[0].start))
             slack = TIME_RTOL * max(1.0, abs(segments[-1].end))
@@ -83,11 +102,16 @@ class Plan:
 
     @classmethod
     def _trusted(
-        cls, start: FloatArray, segments: tuple[Segment, ...], meta: dict[str, Any] | None
+        cls,
+        start: FloatArray,
+        segments: tuple[Segment, ...],
+        meta: dict[str, Any] | None,
+        model: ChainedForm = SECOND_ORDER,
     ) -> Plan:
         """Build without validation, for planners that made contiguous segments from t = 0.
 
-        ``start`` must be a finite float64 array of shape (6,) that nobody else holds.
+        ``start`` must be a finite float64 array of shape ``(model.n_states,)`` that
+        nobody else holds, and every phase must have the model's order.
         """
         plan = object.__new__(cls)
         start.setflags(write=False)
@@ -96,14 +120,10 @@ class Plan:
         setter(plan, "segments", segments)
         setter(plan, "t0", float(segments[0].start) if segments else 0.0)
         setter(plan, "meta", meta)
+        setter(plan, "model", model)
         return plan
 
     # ----------------------------------------------------------------- structure
-    @property
-    def phases(self) -> tuple[Segment, ...]:
-        """Alias of :attr:`segments`."""
-        return self.segments
-
     def __len__(self) -> int:
         return len(self.segments)
 
@@ -136,17 +156,17 @@ class Plan:
 
     @cached_property
     def boundary_states(self) -> FloatArray:
-        """Exact states at :attr:`breakpoints`, shape ``(n_segments + 1, 6)``."""
+        """Exact states at :attr:`breakpoints`, shape ``(n_segments + 1, n_states)``."""
         states = [self.start]
         for seg in self.segments:
-            states.append(seg.flow(states[-1], np.array([seg.duration]))[0])
+            states.append(seg.end_state(states[-1], model=self.model))
         out = np.array(states)
         out.setflags(write=False)
         return out
 
     @property
     def final_state(self) -> FloatArray:
-        """Exact state at the final time, shape ``(6,)``."""
+        """Exact state at the final time, shape ``(n_states,)``."""
         return self.boundary_states[-1]
 
     # ---------------------------------------------------------------- evaluation
@@ -195,16 +215,16 @@ class Plan:
 
         Returns
         -------
-        ndarray, shape S + (6,)
+        ndarray, shape S + (n_states,)
         """
         t = self._checked_times(t)
-        out = np.empty((*t.shape, 6))
+        out = np.empty((*t.shape, self.model.n_states))
         if not self.segments:
             out[...] = self.start
             return out
         z_b = self.boundary_states
         for k, seg, where in self._pieces(t):
-            out[where] = seg.flow(z_b[k], t[where] - seg.start)
+            out[where] = seg.flow(z_b[k], t[where] - seg.start, model=self.model)
         return out
 
     def inputs(self, t: ArrayLike) -> FloatArray:
@@ -236,7 +256,7 @@ class Plan:
         Returns
         -------
         t : ndarray, shape (m,)
-        states : ndarray, shape (m, 6)
+        states : ndarray, shape (m, n_states)
         inputs : ndarray, shape (m, 2)
         """
         t = self.time_grid(n)
@@ -265,21 +285,27 @@ class Plan:
 
     # ---------------------------------------------------------------- conversion
     def to_dict(self) -> dict[str, Any]:
-        """The plan as a JSON-compatible dictionary (see :mod:`chainedform.io`)."""
-        from .io import plan_to_dict
-
-        return plan_to_dict(self)
-
-    def with_segments(self, segments: Sequence[Segment]) -> Plan:
-        """A plan with the same start and metadata but other segments."""
-        return Plan(self.start, tuple(segments), t0=self.t0, meta=self.meta)
+        """The plan as a JSON-compatible dictionary (the plan-file schema of
+        :mod:`chainedform.io`; the ``"model"`` key is written for chains other than
+        the paper's)."""
+        out: dict[str, Any] = {
+            "format": PLAN_FORMAT,
+            "version": PLAN_VERSION,
+        }
+        if not self.model.is_paper:
+            out["model"] = self.model.to_dict()
+        out["start"] = [float(v) for v in self.start]
+        out["phases"] = [seg.to_dict() for seg in self.segments]
+        if not self.segments:
+            out["t0"] = self.t0
+        if self.meta:
+            out["meta"] = jsonable(self.meta)
+        return out
 
     def __repr__(self) -> str:
-        kinds = ", ".join(
-            f"u{getattr(s, 'input', '?')}" if s.kind == "rest_to_rest" else s.kind
-            for s in self.segments
-        )
+        kinds = ", ".join(seg.describe() for seg in self.segments)
+        model = "" if self.model.is_paper else f"model={self.model}, "
         return (
-            f"Plan(start={self.start.tolist()}, segments=[{kinds}], "
+            f"Plan({model}start={self.start.tolist()}, segments=[{kinds}], "
             f"duration={self.duration:g}, final_state={self.final_state.tolist()})"
         )

@@ -2,19 +2,22 @@
 
 A plan is a start state followed by contiguous segments. Each segment knows
 
-* its input law ``inputs(tau)`` on local time ``tau in [0, duration]``;
-* its exact flow ``flow(z0, tau)``: the state reached from ``z0`` after ``tau``;
+* its input law ``inputs(tau)`` on local time ``tau in [0, duration]``, also as
+  quasi-polynomial pieces (:meth:`Segment.input_pieces`);
+* its exact flow ``flow(z0, tau, model=...)`` on any chained form: the state
+  reached from ``z0`` after ``tau`` (one engine for every kind and model);
 * its exact energy ``integral (u1**2 + u2**2)`` and peak inputs;
 * how to write itself to a JSON-compatible ``dict`` (``to_dict``), with a
   ``"kind"`` key that :func:`segment_from_dict` dispatches on.
 
-:class:`Phase` is the state-switching primitive: one input moves a double
-integrator rest to rest along a :mod:`profile <chainedform.profiles>`, the other
-input is zero. Other segment kinds (both inputs active, polynomial or
-piecewise-constant inputs, ...) implement :class:`Segment` and register a reader
-with :func:`register_segment_kind`; :class:`~chainedform.Plan` only chains them.
+:class:`Phase` is the state-switching primitive: one input moves one channel
+rest to rest along a :mod:`profile <chainedform.profiles>` of the chain's order,
+the other input is zero. Other segment kinds implement :class:`Segment` and
+register a reader with :func:`register_segment_kind`; :class:`~chainedform.Plan`
+only chains them.
 
-All states have shape ``(..., 6)`` in the order ``(xi1, xi2, xi3, xi1', xi2', xi3')``.
+States have shape ``(..., model.n_states)`` in the model's order (for the
+paper's system ``(xi1, xi2, xi3, xi1', xi2', xi3')``); inputs ``(..., 2)``.
 """
 
 from __future__ import annotations
@@ -22,18 +25,32 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from . import _quasipoly as qp
+from ._flow import (
+    InputPiece,
+    chain_coefficients,
+    pieces_end,
+    pieces_energy,
+    pieces_flow,
+    pieces_inputs,
+    pieces_peaks,
+)
 from ._validation import FloatArray
 from .errors import PlanFormatError
-from .profiles import Profile, Sinusoid, get_profile
+from .model import SECOND_ORDER, ChainedForm
+from .profiles import PiecewiseProfile, Profile, Sinusoid, get_profile
 
 __all__ = [
+    "InputPiece",
     "Phase",
     "Segment",
+    "SegmentBase",
     "register_segment_kind",
     "segment_from_dict",
     "single_input_flow",
@@ -64,12 +81,20 @@ class Segment(Protocol):
         """End time ``start + duration`` in s."""
         ...
 
+    def input_pieces(self) -> tuple[InputPiece, ...]:
+        """The input law as quasi-polynomial pieces covering ``[0, duration]``."""
+        ...
+
     def inputs(self, tau: ArrayLike) -> FloatArray:
         """Inputs at local times ``tau``, shape ``tau.shape + (2,)``."""
         ...
 
-    def flow(self, z0: ArrayLike, tau: ArrayLike) -> FloatArray:
-        """Exact states from ``z0`` at local times ``tau``: ``tau.shape + (6,)``."""
+    def flow(self, z0: ArrayLike, tau: ArrayLike, *, model: ChainedForm = ...) -> FloatArray:
+        """Exact states from ``z0`` at local times ``tau``: ``tau.shape + (n_states,)``."""
+        ...
+
+    def end_state(self, z0: ArrayLike, *, model: ChainedForm = ...) -> FloatArray:
+        """Exact state at the segment's end from ``z0``, shape ``(n_states,)``."""
         ...
 
     def energy(self) -> float:
@@ -80,13 +105,64 @@ class Segment(Protocol):
         """Exact ``(max abs(u1), max abs(u2))`` over the segment, shape ``(2,)``."""
         ...
 
-    def shifted(self, start: float) -> Segment:
-        """The same segment starting at ``start``."""
+    def input_discontinuities(self) -> tuple[float, ...]:
+        """Local times inside the segment where an input may jump."""
+        ...
+
+    def describe(self) -> str:
+        """A short label (``"u1"``, ``"polynomial"``, ...) for tables and reprs."""
         ...
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-compatible description, including ``"kind"``, ``"start"``, ``"duration"``."""
         ...
+
+
+class SegmentBase:
+    """Mixin giving every segment kind its flow, energy, peaks and inputs from
+    :meth:`input_pieces` (the one exact engine); kinds may override with closed forms."""
+
+    start: float
+    duration: float
+
+    @property
+    def end(self) -> float:
+        """End time ``start + duration`` in s."""
+        return self.start + self.duration
+
+    def input_pieces(self) -> tuple[InputPiece, ...]:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def inputs(self, tau: ArrayLike) -> FloatArray:
+        """Inputs at local times ``tau`` (s), shape ``tau.shape + (2,)``; right-continuous."""
+        return pieces_inputs(self.input_pieces(), tau)
+
+    def flow(
+        self, z0: ArrayLike, tau: ArrayLike, *, model: ChainedForm = SECOND_ORDER
+    ) -> FloatArray:
+        """Exact states from ``z0`` (shape ``(n_states,)``) at local times ``tau`` (s).
+
+        Returns
+        -------
+        ndarray, shape ``tau.shape + (model.n_states,)``
+        """
+        return pieces_flow(self.input_pieces(), model, z0, tau)
+
+    def end_state(self, z0: ArrayLike, *, model: ChainedForm = SECOND_ORDER) -> FloatArray:
+        """Exact state at the end of the segment from ``z0``, shape ``(n_states,)``."""
+        return pieces_end(self.input_pieces(), model, z0)
+
+    def energy(self) -> float:
+        """Exact ``integral (u1**2 + u2**2) dtau`` over the segment."""
+        return pieces_energy(self.input_pieces())
+
+    def peak_inputs(self) -> FloatArray:
+        """Exact ``(max abs(u1), max abs(u2))`` over the segment, shape ``(2,)``."""
+        return pieces_peaks(self.input_pieces())
+
+    def input_discontinuities(self) -> tuple[float, ...]:
+        """Local times (s) inside the segment where the input law changes piece."""
+        return tuple(p.offset for p in self.input_pieces()[1:])
 
 
 def single_input_flow(
@@ -96,18 +172,14 @@ def single_input_flow(
     profile: Profile,
     z0: ArrayLike,
     tau: ArrayLike,
+    *,
+    model: ChainedForm = SECOND_ORDER,
 ) -> FloatArray:
-    """Exact flow of a phase in which one input follows ``profile`` and the other is zero.
+    """Exact flow of rest-to-rest phases of one input, vectorised over problems.
 
-    From any state (velocities need not be zero). With ``s = tau / T``,
-    ``p`` the profile and ``P`` its antiderivative:
-
-    * ``moving = 2`` (``u1 = 0``): ``xi1``, ``xi3`` drift at constant velocity,
-      ``xi2 += xi2'(0) tau + D p(s)``;
-    * ``moving = 1`` (``u2 = 0``): ``xi2 = xi2(0) + xi2'(0) tau`` drifts,
-      ``xi1 += xi1'(0) tau + D p(s)`` and, integrating ``xi3'' = xi2 u1`` by parts,
-      ``xi3' += xi2(0) D p'(s) / T + xi2'(0) D (s p'(s) - p(s))``,
-      ``xi3 += xi3'(0) tau + xi2(0) D p(s) + xi2'(0) D T (s p(s) - 2 P(s))``.
+    From any state (velocities need not be zero): the moving input is
+    ``D p^(k)(tau / T) / T**k`` along the profile at the model's order ``k``, the
+    other input is zero; the states follow from :mod:`chainedform._flow`.
 
     Parameters
     ----------
@@ -116,43 +188,47 @@ def single_input_flow(
     displacement, duration : array_like, shape (...)
         ``D`` and ``T`` per problem (``T > 0``, or ``T = 0`` together with ``D = 0``).
     profile : Profile
-    z0 : array_like, shape (..., 6)
+    z0 : array_like, shape (..., n_states)
         State at the start of the phase.
     tau : array_like, shape (..., m)
         Local times in ``[0, T]``; the leading dimensions broadcast with ``z0``'s.
+    model : ChainedForm
+        The chained form (default: the paper's).
 
     Returns
     -------
-    ndarray, shape (..., m, 6)
+    ndarray, shape (..., m, n_states)
     """
-    z0 = np.asarray(z0, dtype=np.float64)[..., None, :]
-    d = np.asarray(displacement, dtype=np.float64)[..., None]
-    t_len = np.asarray(duration, dtype=np.float64)[..., None]
-    tau = np.asarray(tau, dtype=np.float64)
-    t_safe = np.where(t_len > 0.0, t_len, 1.0)
-    s = tau / t_safe
-    p = profile.position(s)
-    dp = profile.velocity(s)
-    x1, x2, x3, v1, v2, v3 = (z0[..., i] for i in range(6))
-    # Build component-major (6, ...) so each component is one contiguous write.
-    out = np.empty((6, *np.broadcast_shapes(tau.shape, z0.shape[:-1])))
-    if moving == 2:
-        out[0] = x1 + v1 * tau
-        out[1] = x2 + v2 * tau + d * p
-        out[2] = x3 + v3 * tau
-        out[3] = v1
-        out[4] = v2 + d * dp / t_safe
-        out[5] = v3
-    elif moving == 1:
-        out[0] = x1 + v1 * tau + d * p
-        out[1] = x2 + v2 * tau
-        out[3] = v1 + d * dp / t_safe
-        out[4] = v2
-        out[5] = v3 + x2 * d * dp / t_safe + v2 * d * (s * dp - p)
-        out[2] = x3 + v3 * tau + x2 * d * p + v2 * d * t_safe * (s * p - 2.0 * profile.integral(s))
-    else:
+    if moving not in (1, 2):
         raise ValueError(f"moving input must be 1 or 2, got {moving!r}")
-    return np.moveaxis(out, 0, -1)
+    z0 = np.asarray(z0, dtype=np.float64)
+    d = np.asarray(displacement, dtype=np.float64)
+    t_len = np.asarray(duration, dtype=np.float64)
+    tau = np.asarray(tau, dtype=np.float64)
+    k = model.order
+    t_safe = np.where(t_len > 0.0, t_len, 1.0)
+    gain = d / t_safe**k
+    zero = np.zeros((1, 1))
+    lead = np.broadcast_shapes(z0.shape[:-1], d.shape, t_len.shape, tau.shape[:-1])
+    out = np.empty((*lead, tau.shape[-1], model.n_states))
+    pieces = profile.derivative_pieces(k)
+    z = np.broadcast_to(z0, (*lead, model.n_states))
+    s = tau / t_safe[..., None]
+    for idx, piece in enumerate(pieces):
+        u = qp.scale(piece.coeffs, gain)
+        u1, u2 = (u, zero) if moving == 1 else (zero, u)
+        h = (piece.s1 - piece.s0) * t_safe
+        coeffs = chain_coefficients(model, z, u1, u2, h, piece.w)
+        last = idx == len(pieces) - 1
+        inside = (s >= piece.s0) if idx else np.ones(s.shape, dtype=bool)
+        if not last:
+            inside &= s < piece.s1
+        x = (s - piece.s0) / (piece.s1 - piece.s0)
+        values = np.moveaxis(qp.evaluate(coeffs, piece.w, x[..., None, :]), -2, -1)
+        out = np.where(inside[..., None], values, out) if idx else values
+        if not last:
+            z = qp.at_one(coeffs, piece.w)
+    return out
 
 
 def _real(name: str, value: object) -> float:
@@ -177,21 +253,25 @@ def _check_profile(profile: object) -> None:
 
 
 @dataclass(frozen=True)
-class Phase:
+class Phase(SegmentBase):
     """A rest-to-rest phase of one input; the other input is zero.
 
     Parameters
     ----------
     input : {1, 2}
-        The moving input: 1 drives ``xi1`` (and ``xi3`` through ``xi2``), 2 drives ``xi2``.
+        The moving input: 1 drives ``xi1`` (and ``xi3..xin`` through the chain),
+        2 drives ``xi2``.
     start : float
         Start time in s.
     duration : float
         Duration ``T > 0`` in s.
     displacement : float
-        Displacement ``D`` of the driven double integrator over the phase.
+        Displacement ``D`` of the driven channel over the phase.
     profile : Profile, default Sinusoid()
-        Shape of the motion; the input is ``D p''(tau / T) / T**2``.
+        Shape of the motion; the input is ``D p^(k)(tau / T) / T**k``.
+    order : int, default 2
+        Order ``k`` of the chain the phase drives (2 for the paper's system); the
+        profile must support it.
     """
 
     input: int
@@ -199,14 +279,17 @@ class Phase:
     duration: float
     displacement: float
     profile: Profile = field(default_factory=Sinusoid)
+    order: int = 2
 
     def __post_init__(self) -> None:
         if self.input not in (1, 2) or isinstance(self.input, bool):
             raise ValueError(f"Phase.input must be 1 or 2, got {self.input!r}")
         # Inline checks: a phase is built on every planning call (hot path).
         start, duration, displacement = self.start, self.duration, self.displacement
-        if type(start) is not float or type(duration) is not float or (
-            type(displacement) is not float
+        if (
+            type(start) is not float
+            or type(duration) is not float
+            or (type(displacement) is not float)
         ):
             start = _real("start", start)
             duration = _real("duration", duration)
@@ -222,16 +305,28 @@ class Phase:
                 f"Phase.duration must be positive and finite, got {duration!r}; "
                 "drop phases that have nothing to do instead"
             )
+        if type(self.order) is not int or self.order < 1:
+            raise ValueError(f"Phase.order must be an integer >= 1, got {self.order!r}")
         _check_profile(self.profile)
+        if not self.profile.supports(self.order):
+            if isinstance(self.profile, PiecewiseProfile):
+                self.profile.check_order(self.order)
+            raise ValueError(f"profile {self.profile.name!r} does not support order {self.order}")
 
     @classmethod
     def _trusted(
-        cls, moving: int, start: float, duration: float, displacement: float, profile: Profile
+        cls,
+        moving: int,
+        start: float,
+        duration: float,
+        displacement: float,
+        profile: Profile,
+        order: int = 2,
     ) -> Phase:
         """Build without validation, for planners whose values are already checked.
 
         The caller guarantees ``moving in (1, 2)``, finite floats, ``duration > 0`` and a
-        valid profile. Planning builds several phases per call, so this is the hot path.
+        profile that supports ``order``. Planning builds several phases per call.
         """
         phase = object.__new__(cls)
         setter = object.__setattr__
@@ -240,6 +335,7 @@ class Phase:
         setter(phase, "duration", duration)
         setter(phase, "displacement", displacement)
         setter(phase, "profile", profile)
+        setter(phase, "order", order)
         return phase
 
     @property
@@ -247,48 +343,77 @@ class Phase:
         return "rest_to_rest"
 
     @property
-    def end(self) -> float:
-        return self.start + self.duration
-
-    @property
     def amplitude(self) -> float:
         """Profile amplitude of this phase (sinusoid: the paper's ``a = D / 2 pi``)."""
         return self.profile.amplitude(self.displacement)
 
-    def inputs(self, tau: ArrayLike) -> FloatArray:
-        """Inputs at local times ``tau`` (s), shape ``tau.shape + (2,)``."""
-        tau = np.asarray(tau, dtype=np.float64)
-        u = np.zeros((*tau.shape, 2))
-        scale = self.displacement / self.duration**2
-        u[..., self.input - 1] = scale * self.profile.acceleration(tau / self.duration)
-        return u
+    def describe(self) -> str:
+        """``"u1"`` or ``"u2"``: the moving input."""
+        return f"u{self.input}"
 
-    def flow(self, z0: ArrayLike, tau: ArrayLike) -> FloatArray:
-        """Exact states from ``z0`` at local times ``tau``: ``tau.shape + (6,)``."""
-        tau = np.asarray(tau, dtype=np.float64)
-        out = single_input_flow(
-            self.input, self.displacement, self.duration, self.profile, z0, tau.reshape(-1)
-        )
-        return out.reshape(*tau.shape, 6)
+    @cached_property
+    def _pieces(self) -> tuple[InputPiece, ...]:
+        gain = self.displacement / self.duration**self.order
+        zero = np.zeros((1, 1))
+        out = []
+        for piece in self.profile.derivative_pieces(self.order):
+            u = gain * piece.coeffs
+            u1, u2 = (u, zero) if self.input == 1 else (zero, u)
+            out.append(
+                InputPiece(
+                    piece.s0 * self.duration, (piece.s1 - piece.s0) * self.duration, u1, u2, piece.w
+                )
+            )
+        return tuple(out)
 
-    def input_discontinuities(self) -> tuple[float, ...]:
-        """Local times (s) inside the phase where the input jumps (profile ``discontinuities``)."""
-        return tuple(float(s) * self.duration for s in getattr(self.profile, "discontinuities", ()))
+    def input_pieces(self) -> tuple[InputPiece, ...]:
+        """The profile's pieces scaled by ``D / T**k`` on the moving input."""
+        return self._pieces
+
+    def flow(
+        self, z0: ArrayLike, tau: ArrayLike, *, model: ChainedForm = SECOND_ORDER
+    ) -> FloatArray:
+        """Exact states from ``z0`` at local times ``tau``: ``tau.shape + (n_states,)``."""
+        self._check_model(model)
+        return pieces_flow(self._pieces, model, z0, tau)
+
+    def end_state(self, z0: ArrayLike, *, model: ChainedForm = SECOND_ORDER) -> FloatArray:
+        """Exact state at the end of the phase from ``z0``, shape ``(n_states,)``."""
+        self._check_model(model)
+        return pieces_end(self._pieces, model, z0)
+
+    def _check_model(self, model: ChainedForm) -> None:
+        if model.order != self.order:
+            raise ValueError(
+                f"a phase of order {self.order} cannot drive {model}; build it with "
+                f"order={model.order}"
+            )
 
     def energy(self) -> float:
-        """Exact input energy ``c D**2 / T**3`` with ``c`` the profile's energy coefficient."""
-        return self.profile.energy_coefficient * self.displacement**2 / self.duration**3
+        """Exact input energy ``c D**2 / T**(2k - 1)``, ``c`` the profile's energy coefficient."""
+        return (
+            self.profile.energy_coefficient_at(self.order)
+            * self.displacement**2
+            / self.duration ** (2 * self.order - 1)
+        )
 
     def peak_inputs(self) -> FloatArray:
         """Exact peak ``(abs(u1), abs(u2))``, shape ``(2,)``."""
         peak = np.zeros(2)
         peak[self.input - 1] = (
-            self.profile.peak_coefficient * abs(self.displacement) / self.duration**2
+            self.profile.peak_coefficient_at(self.order)
+            * abs(self.displacement)
+            / self.duration**self.order
         )
         return peak
 
+    def input_discontinuities(self) -> tuple[float, ...]:
+        """Local times (s) inside the phase where the input jumps (profile switches)."""
+        return tuple(float(s) * self.duration for s in self.profile.discontinuities_at(self.order))
+
     def shifted(self, start: float) -> Phase:
-        return Phase(self.input, start, self.duration, self.displacement, self.profile)
+        """The same phase starting at ``start`` (s)."""
+        return Phase(self.input, start, self.duration, self.displacement, self.profile, self.order)
 
     def to_dict(self) -> dict[str, Any]:
         out: dict[str, Any] = {
@@ -305,8 +430,8 @@ class Phase:
         return out
 
     @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> Phase:
-        """Read the dictionary written by :meth:`to_dict`."""
+    def from_dict(cls, data: Mapping[str, Any], model: ChainedForm = SECOND_ORDER) -> Phase:
+        """Read the dictionary written by :meth:`to_dict` (a phase of ``model``'s order)."""
         try:
             profile_spec = {
                 "name": data.get("profile", "sinusoid"),
@@ -318,6 +443,7 @@ class Phase:
                 duration=data["duration"],
                 displacement=data["displacement"],
                 profile=get_profile(profile_spec),
+                order=model.order,
             )
         except KeyError as exc:
             raise PlanFormatError(
@@ -325,18 +451,23 @@ class Phase:
             ) from None
 
 
-_SEGMENT_READERS: dict[str, Callable[[Mapping[str, Any]], Segment]] = {}
+SegmentReader = Callable[[Mapping[str, Any], ChainedForm], Segment]
+_SEGMENT_READERS: dict[str, SegmentReader] = {}
 
 
-def register_segment_kind(kind: str, reader: Callable[[Mapping[str, Any]], Segment]) -> None:
-    """Register ``reader(dict) -> Segment`` for plan files whose segment says ``"kind": kind``."""
+def register_segment_kind(kind: str, reader: SegmentReader) -> None:
+    """Register ``reader(dict, model) -> Segment`` for plan files whose segment says
+    ``"kind": kind`` (``model`` is the plan's :class:`~chainedform.ChainedForm`)."""
     if kind in _SEGMENT_READERS:
         raise ValueError(f"segment kind {kind!r} is already registered")
     _SEGMENT_READERS[kind] = reader
 
 
-def segment_from_dict(data: Mapping[str, Any]) -> Segment:
-    """Build a segment from its dictionary; ``"kind"`` defaults to ``"rest_to_rest"``."""
+def segment_from_dict(data: Mapping[str, Any], model: ChainedForm = SECOND_ORDER) -> Segment:
+    """Build a segment of a plan of ``model`` from its dictionary.
+
+    ``"kind"`` defaults to ``"rest_to_rest"``.
+    """
     if not isinstance(data, Mapping):
         raise PlanFormatError(f"each phase must be a JSON object, got {data!r}")
     kind = data.get("kind", "rest_to_rest")
@@ -346,7 +477,7 @@ def segment_from_dict(data: Mapping[str, Any]) -> Segment:
         raise PlanFormatError(
             f"unknown segment kind {kind!r}; known kinds: {', '.join(sorted(_SEGMENT_READERS))}"
         ) from None
-    return reader(data)
+    return reader(data, model)
 
 
 register_segment_kind("rest_to_rest", Phase.from_dict)

@@ -26,6 +26,9 @@ _PARAM_HELP = {
     "d": "joint to centre-of-mass distance of link 3 in m (non-zero)",
     "eps": "coupling eps in m",
     "span": "wing span in m (drawing)",
+    "radius": "body radius in m (drawing)",
+    "wheelbase": "wheelbase L in m",
+    "max_steering": "steering-angle limit in rad, below pi/2",
 }
 
 
@@ -50,14 +53,17 @@ def _add_common(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--start",
         required=True,
-        type=number_list("--start", (3,)),
-        help="start pose x,y,th at rest (m, m, rad; joint values for ppr)",
+        type=number_list("--start", (3, 4)),
+        help="start pose x,y,th at rest (m, m, rad; joint values for ppr; car: x,y,th[,phi])",
     )
     p.add_argument(
-        "--goal", required=True, type=number_list("--goal", (3,)), help="goal pose x,y,th at rest"
+        "--goal",
+        required=True,
+        type=number_list("--goal", (3, 4)),
+        help="goal pose x,y,th at rest (car: x,y,th[,phi])",
     )
     p.add_argument(
-        "--degrees", action="store_true", help="read the th of --start/--goal in degrees"
+        "--degrees", action="store_true", help="read the angles of --start/--goal in degrees"
     )
     p.add_argument("--method", default="state_switching", help="chained planner (%(default)s)")
     p.add_argument(
@@ -97,7 +103,7 @@ def register(sub: Any) -> None:
 
     p = sub.add_parser(
         "vehicle",
-        help="plan a hovercraft, PPR arm or PVTOL between poses and re-simulate it",
+        help="plan a hovercraft, PPR arm, PVTOL, unicycle or car between poses, re-simulate it",
         description="Plan a rest-to-rest motion of a real vehicle in physical coordinates, "
         "print its peak inputs and the end-pose error of an independent physical "
         "re-simulation, and optionally animate, plot or export it.",
@@ -143,7 +149,8 @@ def run(args: argparse.Namespace) -> int:
     vehicle = get_vehicle(args.vehicle, **params)
     start, goal = list(args.start), list(args.goal)
     if args.degrees:
-        start[2], goal[2] = math.radians(start[2]), math.radians(goal[2])
+        start[2:] = [math.radians(a) for a in start[2:]]
+        goal[2:] = [math.radians(a) for a in goal[2:]]
     if not 0.0 < args.max_angle_deg < 90.0:
         raise ValueError(f"--max-angle-deg must lie in (0, 90), got {args.max_angle_deg:g}")
     traj = plan_vehicle(

@@ -1,17 +1,38 @@
-"""The registry of named planning methods behind :func:`chainedform.plan`."""
+"""The registry of named planning methods behind :func:`chainedform.plan`.
+
+A method is registered with :func:`register_planner`: a ``solve(problem, **options)``
+function that receives a validated :class:`~chainedform.Problem`, the names of its
+own options, and its :class:`Capabilities`. :func:`plan` builds the problem once,
+refuses combinations the method does not declare (naming the methods that do),
+and calls it.
+"""
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from .._validation import reject_unknown_options
+from ..errors import NotAtRestError
+from ..model import ChainedForm
+from ..problem import PROBLEM_OPTIONS, Problem, as_model
+from ._capabilities import PAPER_MODEL, Capabilities
 
-__all__ = ["PlannerSpec", "available_methods", "get_method", "plan", "register_method"]
+__all__ = [
+    "PlannerSpec",
+    "available_methods",
+    "get_method",
+    "methods_supporting",
+    "plan",
+    "register_method",
+    "register_planner",
+]
+
+Solver = Callable[..., Any]
 
 
 @dataclass(frozen=True)
@@ -23,14 +44,20 @@ class PlannerSpec:
     name : str
         Name passed as ``method=``.
     function : callable
-        ``function(start, goal, **options) -> Plan`` for one problem.
+        ``function(start, goal, **options) -> Plan`` for one problem (for methods
+        registered with :func:`register_planner`: :func:`plan` with this method).
     options : frozenset of str
-        Keyword options the method accepts; others are rejected.
+        Keyword options the method accepts (its own and the problem bounds it
+        honours); others are rejected.
     batch : callable, optional
-        ``batch(start, goal, **options) -> BatchPlan`` for ``(N, k)`` arrays,
-        vectorised over problems.
+        ``batch(start, goal, **options) -> BatchPlan`` of a method registered with
+        :func:`register_method` that plans ``(N, k)`` arrays at once.
     summary : str
-        One line shown by ``chainedform methods`` and in errors.
+        One line shown in listings and errors.
+    capabilities : Capabilities
+        What the method supports (models, moving starts, bounds, batch).
+    solve : callable, optional
+        ``solve(problem, **options) -> Plan`` (or ``BatchPlan`` for a batch problem).
     """
 
     name: str
@@ -38,6 +65,17 @@ class PlannerSpec:
     options: frozenset[str]
     batch: Callable[..., Any] | None = None
     summary: str = ""
+    capabilities: Capabilities = field(default_factory=Capabilities)
+    solve: Solver | None = None
+
+    @property
+    def method_options(self) -> frozenset[str]:
+        """The method's own options (without the problem bounds)."""
+        return self.options - set(PROBLEM_OPTIONS)
+
+    def supports(self, model: ChainedForm) -> bool:
+        """Whether the method plans for ``model``."""
+        return model in self.capabilities.models
 
 
 _METHODS: dict[str, PlannerSpec] = {}
@@ -51,10 +89,58 @@ def register_method(
     batch: Callable[..., Any] | None = None,
     summary: str = "",
 ) -> PlannerSpec:
-    """Register a planning method under ``name`` and return its spec."""
+    """Register ``function(start, goal, **options) -> Plan`` for the paper's system only.
+
+    Methods for other chained forms, or that want a validated problem, use
+    :func:`register_planner`.
+    """
     if name in _METHODS:
         raise ValueError(f"a planning method named {name!r} is already registered")
-    spec = PlannerSpec(name, function, frozenset(options), batch, summary)
+    caps = Capabilities(models=PAPER_MODEL, batch=PAPER_MODEL if batch else Capabilities().batch)
+    spec = PlannerSpec(name, function, frozenset(options), batch, summary, caps)
+    _METHODS[name] = spec
+    return spec
+
+
+def register_planner(
+    name: str,
+    solve: Solver,
+    *,
+    options: set[str] | frozenset[str],
+    capabilities: Capabilities,
+    summary: str = "",
+) -> PlannerSpec:
+    """Register ``solve(problem, **options)`` under ``name`` and return its spec.
+
+    Parameters
+    ----------
+    name : str
+    solve : callable
+        ``solve(problem: Problem, **options) -> Plan``; for a batch problem (only on
+        the models of ``capabilities.batch``) it returns a ``BatchPlan``.
+    options : set of str
+        The method's own keyword options.
+    capabilities : Capabilities
+        What it supports; :func:`plan` refuses everything else.
+    summary : str
+    """
+    if name in _METHODS:
+        raise ValueError(f"a planning method named {name!r} is already registered")
+
+    def function(start: ArrayLike, goal: ArrayLike, **opts: Any) -> Any:
+        return plan(start, goal, method=name, **opts)
+
+    function.__name__ = name
+    function.__doc__ = f"``plan(start, goal, method={name!r}, **options)``."
+    spec = PlannerSpec(
+        name,
+        function,
+        frozenset(options) | capabilities.bounds,
+        None,
+        summary,
+        capabilities,
+        solve,
+    )
     _METHODS[name] = spec
     return spec
 
@@ -74,44 +160,124 @@ def get_method(name: str) -> PlannerSpec:
         ) from None
 
 
+def methods_supporting(
+    model: ChainedForm,
+    *,
+    moving_start: bool = False,
+    moving_goal: bool = False,
+    batch: bool = False,
+    bounds: frozenset[str] | set[str] = frozenset(),
+) -> tuple[str, ...]:
+    """Names of the methods that declare support for this combination."""
+    out = []
+    for name in available_methods():
+        caps = _METHODS[name].capabilities
+        if model not in caps.models:
+            continue
+        if moving_start and model not in caps.moving_start:
+            continue
+        if moving_goal and model not in caps.moving_goal:
+            continue
+        if batch and model not in caps.batch:
+            continue
+        if not set(bounds) <= caps.bounds:
+            continue
+        out.append(name)
+    return tuple(out)
+
+
 def _is_batch(value: ArrayLike) -> bool:
-    if isinstance(value, np.ndarray):
-        return value.ndim >= 2
-    if isinstance(value, (list, tuple)):
-        return bool(value) and isinstance(value[0], (list, tuple, np.ndarray))
-    return False
+    return np.ndim(value) >= 2 if not isinstance(value, (str, bytes)) else False
+
+
+def _others(names: tuple[str, ...]) -> str:
+    return ", ".join(names) if names else "none"
+
+
+def _check(spec: PlannerSpec, problem: Problem) -> None:
+    caps = spec.capabilities
+    model = problem.model
+    if model not in caps.models:
+        raise ValueError(
+            f"method {spec.name!r} does not plan for {model} (it supports "
+            f"{caps.models.describe()}); methods for this model: "
+            f"{_others(methods_supporting(model))}"
+        )
+    if problem.is_batch and model not in caps.batch:
+        raise ValueError(
+            f"method {spec.name!r} plans one problem at a time for {model}; call it per "
+            f"problem (batch-capable methods: "
+            f"{_others(methods_supporting(model, batch=True))})"
+        )
+    if not problem.goal_at_rest and model not in caps.moving_goal:
+        raise NotAtRestError(
+            f"goal must be at rest (all derivatives zero) for method {spec.name!r}; give the "
+            f"{model.length} positions only (methods that accept a moving goal: "
+            f"{_others(methods_supporting(model, moving_goal=True))})"
+        )
+    if not problem.start_at_rest and model not in caps.moving_start:
+        raise NotAtRestError(
+            f"start must be at rest (all derivatives zero) for method {spec.name!r} on "
+            f"{model}; give the {model.length} positions only, or use a method that accepts "
+            f"moving starts: {_others(methods_supporting(model, moving_start=True))}"
+        )
 
 
 def plan(
-    start: ArrayLike, goal: ArrayLike, *, method: str = "state_switching", **options: Any
+    start: ArrayLike,
+    goal: ArrayLike,
+    *,
+    model: ChainedForm | None = None,
+    method: str = "state_switching",
+    **options: Any,
 ) -> Any:
-    """Plan a motion of the second-order chained form from ``start`` to ``goal``.
+    """Plan a motion of a chained form from ``start`` to ``goal``.
 
     Parameters
     ----------
-    start, goal : array_like, shape (3,) or (6,), or (N, 3) / (N, 6) for a batch
-        Positions ``(xi1, xi2, xi3)`` of an equilibrium, or full states
-        ``(xi1, xi2, xi3, xi1', xi2', xi3')``. Which velocities are allowed
-        depends on the method (the paper's state switching needs rest).
+    start, goal : array_like, shape (n,) or (n k,), or (N, n) / (N, n k) for a batch
+        ``n = model.length`` positions of an equilibrium, or full states
+        ``(xi1..xin, xi1'..xin', ..., xi1^(k-1)..xin^(k-1))``. Which derivatives
+        may be non-zero depends on the method (``get_method(m).capabilities``).
+    model : ChainedForm, optional
+        The chained form; ``None`` is the paper's ``ChainedForm(order=2, length=3)``.
     method : str
         A registered method, see :func:`available_methods`.
     **options
-        Keyword options of the method; unknown options raise ``TypeError``.
+        Keyword options of the method, and the problem bounds ``total_duration``,
+        ``max_input``, ``max_abs_xi2`` where the method honours them; unknown
+        options raise ``TypeError``.
 
     Returns
     -------
     Plan or BatchPlan
         A :class:`~chainedform.Plan` for one problem; a
         :class:`~chainedform.BatchPlan` when ``start`` or ``goal`` is 2-D.
+
+    Raises
+    ------
+    ValueError, TypeError
+        For a bad argument, an unknown option, or a model, batch or moving state the
+        method does not support (the message names the methods that do).
     """
     spec = get_method(method)
     reject_unknown_options(options, set(spec.options), f"method {method!r}")
-    if _is_batch(start) or _is_batch(goal):
-        if spec.batch is None:
+    if spec.solve is None:
+        if as_model(model) != as_model(None):
             raise ValueError(
-                f"method {method!r} plans one problem at a time; call it per problem "
-                f"(batch-capable methods: "
-                f"{', '.join(n for n, s in _METHODS.items() if s.batch) or 'none'})"
+                f"method {method!r} plans for the paper's system only; methods for {model}: "
+                f"{_others(methods_supporting(as_model(model)))}"
             )
-        return spec.batch(start, goal, **options)
-    return spec.function(start, goal, **options)
+        if _is_batch(start) or _is_batch(goal):
+            if spec.batch is None:
+                raise ValueError(
+                    f"method {method!r} plans one problem at a time; call it per problem "
+                    f"(batch-capable methods: "
+                    f"{_others(methods_supporting(as_model(None), batch=True))})"
+                )
+            return spec.batch(start, goal, **options)
+        return spec.function(start, goal, **options)
+    bounds = {k: options.pop(k) for k in PROBLEM_OPTIONS if k in options}
+    problem = Problem.build(start, goal, model=model, **bounds)
+    _check(spec, problem)
+    return spec.solve(problem, **options)

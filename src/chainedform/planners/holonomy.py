@@ -28,17 +28,19 @@ of the pairs, with the sign of ``a2`` chosen so that the sweep of ``xi2``
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._validation import equilibrium_positions, finite_float, positive_float
+from .._validation import finite_float, positive_float
 from ..harmonic import HarmonicSegment
 from ..plans import Plan
+from ..problem import Problem
 from ..profiles import Profile, get_profile
 from ..segments import Phase, Segment
-from ._registry import register_method
+from ._capabilities import PAPER_MODEL, Capabilities
+from ._registry import plan, register_planner
 
 __all__ = ["holonomy", "pair_amplitudes"]
 
@@ -66,16 +68,20 @@ def pair_amplitudes(
     if displacement == 0.0:
         return 0.0, 0.0
     if xi2_amplitude is None:
-        a2 = math.sqrt(abs(displacement) / (2.0 * math.pi**2))
+        a2 = math.sqrt(abs(displacement)) / (math.sqrt(2.0) * math.pi)  # no underflow
         a2 = -a2 if xi2_level > 0.0 else a2
     else:
         a2 = xi2_amplitude
     return -displacement / (2.0 * math.pi**2 * a2), a2
 
 
-def holonomy(
-    start: ArrayLike,
-    goal: ArrayLike,
+def holonomy(start: ArrayLike, goal: ArrayLike, **options: Any) -> Plan:
+    """Holonomy-extraction plan: ``plan(start, goal, method="holonomy", **options)``."""
+    return cast(Plan, plan(start, goal, method="holonomy", **options))
+
+
+def solve_holonomy(
+    problem: Problem,
     *,
     phase_duration: float = 1.0,
     pair_duration: float = 1.0,
@@ -86,8 +92,8 @@ def holonomy(
 
     Parameters
     ----------
-    start, goal : array_like, shape (3,) or (6,)
-        Equilibria: positions ``(xi1, xi2, xi3)`` or full states at rest.
+    problem : Problem
+        Rest to rest on the paper's system.
     phase_duration : float, default 1.0
         Duration in s of the ``u1`` phase and of the ``u2`` phase.
     pair_duration : float, default 1.0
@@ -108,18 +114,10 @@ def holonomy(
 
     Raises
     ------
-    NotAtRestError
-        If a 6-vector has non-zero velocities.
     ValueError, TypeError
         For malformed states, non-positive durations or ``xi2_amplitude = 0``.
     """
-    p0 = equilibrium_positions(start, "start")
-    pf = equilibrium_positions(goal, "goal")
-    if p0.shape != (3,) or pf.shape != (3,):
-        raise ValueError(
-            f"start and goal must be single equilibria (shape (3,) or (6,)), got shapes "
-            f"{p0.shape} and {pf.shape}; plan batches one problem at a time with this method"
-        )
+    p0, pf = problem.start_positions, problem.goal_positions
     t_phase = positive_float(phase_duration, "phase_duration")
     t_pair = positive_float(pair_duration, "pair_duration")
     a2_opt = None
@@ -159,9 +157,10 @@ def holonomy(
     return Plan(np.array([x1, x2, x3, 0.0, 0.0, 0.0]), tuple(segments), meta=meta)
 
 
-register_method(
+register_planner(
     "holonomy",
-    holonomy,
+    solve_holonomy,
     options={"phase_duration", "pair_duration", "xi2_amplitude", "profile"},
+    capabilities=Capabilities(models=PAPER_MODEL),
     summary="holonomy extraction (reconstruction): u1, u2, then two cosine pairs for xi3",
 )

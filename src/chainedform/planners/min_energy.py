@@ -31,6 +31,7 @@ from .._validation import FloatArray, as_float_array, positive_float
 from ..errors import SolverError
 from ..plans import Plan
 from ..polynomial import PolynomialSegment
+from ..problem import Problem
 from ._bilinear import (
     CERTIFICATE_TOL,
     KKTResult,
@@ -40,6 +41,7 @@ from ._bilinear import (
     reduce_problem,
     solve_kkt,
 )
+from ._capabilities import PAPER_MODEL, Capabilities
 from ._kkt_starts import (
     DEFAULT_STARTS,
     FALLBACK_STARTS,
@@ -48,7 +50,7 @@ from ._kkt_starts import (
     start_points,
 )
 from ._legendre import end_condition_maps, end_state, to_power_series
-from ._registry import register_method
+from ._registry import register_planner
 
 __all__ = ["MAX_COEFFICIENTS", "min_energy"]
 
@@ -276,9 +278,19 @@ def min_energy(
     return Plan(z0, (segment,), meta=meta)
 
 
-register_method(
+def _solve(problem: Problem, **options: Any) -> Plan:
+    return min_energy(problem.start, problem.goal, **problem.given(), **options)
+
+
+register_planner(
     "min_energy",
-    min_energy,
-    options={"total_duration", "n_coefficients"},
+    _solve,
+    options={"n_coefficients"},
+    capabilities=Capabilities(
+        models=PAPER_MODEL,
+        moving_start=PAPER_MODEL,
+        moving_goal=PAPER_MODEL,
+        bounds=frozenset({"total_duration"}),
+    ),
     summary="minimum energy with both inputs polynomial over the whole duration (Legendre, KKT)",
 )

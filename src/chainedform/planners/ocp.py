@@ -36,8 +36,10 @@ from .._validation import FloatArray, as_float_array, positive_float
 from ..errors import SolverError
 from ..plans import Plan
 from ..polynomial import PolynomialSegment
+from ..problem import Problem
+from ._capabilities import PAPER_MODEL, Capabilities
 from ._ocp_transcription import import_casadi, solve_nlp
-from ._registry import register_method
+from ._registry import register_planner
 
 __all__ = ["DEFAULT_IPOPT_OPTIONS", "OBJECTIVES", "ocp"]
 
@@ -265,18 +267,20 @@ def ocp(
     return result
 
 
-register_method(
+def _solve(problem: Problem, **options: Any) -> Plan:
+    return ocp(problem.start, problem.goal, **problem.given(), **options)
+
+
+register_planner(
     "ocp",
-    ocp,
-    options={
-        "total_duration",
-        "objective",
-        "max_input",
-        "n_intervals",
-        "warm_start",
-        "solver_options",
-        "goal_tolerance",
-    },
+    _solve,
+    options={"objective", "n_intervals", "warm_start", "solver_options", "goal_tolerance"},
+    capabilities=Capabilities(
+        models=PAPER_MODEL,
+        moving_start=PAPER_MODEL,
+        moving_goal=PAPER_MODEL,
+        bounds=frozenset({"total_duration", "max_input"}),
+    ),
     summary="optimal-control baseline: RK4 multiple shooting, piecewise-constant inputs, "
     "IPOPT (needs chainedform[ocp])",
 )

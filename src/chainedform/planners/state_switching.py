@@ -30,19 +30,22 @@ first with exact segments.
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._validation import as_float_array, equilibrium_positions, nonzero_float, positive_float
+from .._validation import nonzero_float, positive_float
 from ..batch import BatchPlan
 from ..errors import InfeasibleError, NotAtRestError
+from ..model import ChainedForm
 from ..plans import Plan
 from ..polynomial import PolynomialSegment
+from ..problem import Problem
 from ..profiles import Profile, get_profile
 from ..segments import Phase
-from ._registry import register_method
+from ._capabilities import PAPER_MODEL, Capabilities
+from ._registry import plan, register_planner
 from ._switching_options import OBJECTIVES, SEQUENCES, SwitchingOptions, resolve_options
 from ._two_level import BOUND_RTOL, optimised_plan
 
@@ -50,6 +53,7 @@ __all__ = [
     "OBJECTIVES",
     "SEQUENCES",
     "STEP_INPUTS",
+    "solve_state_switching",
     "state_switching",
     "state_switching_batch",
     "step_displacements",
@@ -121,46 +125,45 @@ def _paper_plan(
     return tuple(segments)
 
 
-def _start_state(start: ArrayLike, sequence: str) -> np.ndarray:
-    """The start as a 6-vector; moving starts only for the non-paper sequences."""
-    if sequence == "paper":
-        try:
-            p0 = equilibrium_positions(start, "start")
-        except NotAtRestError as exc:
-            raise NotAtRestError(
-                f"{exc}; the paper's sequence plans between equilibria, sequence='two_level' "
-                "(or 'four_phase', 'three_phase') plans from moving states"
-            ) from None
-        z0 = np.zeros(6)
-        if p0.ndim != 1:
-            raise ValueError(
-                "start and goal must be single equilibria here; use plan() for batches"
-            )
-        z0[:3] = p0
-        return z0
-    arr = as_float_array(start, "start")
-    if arr.shape == (3,):
-        return np.concatenate([arr, np.zeros(3)])
-    if arr.shape != (6,):
-        raise ValueError(
-            f"start must have shape (3,) (positions) or (6,) (a full state), got shape {arr.shape}"
+def _start_state(problem: Problem, sequence: str) -> np.ndarray:
+    """The start as a private copy; moving starts only for the non-paper sequences."""
+    if sequence == "paper" and not problem.start_at_rest:
+        vel = problem.start[problem.model.length :]
+        raise NotAtRestError(
+            f"start must be at rest (velocities zero) for the paper's sequence, got velocities "
+            f"{vel.tolist()}; give the 3 positions only: the paper's sequence plans between "
+            "equilibria, sequence='two_level' (or 'four_phase', 'three_phase') plans from "
+            "moving states"
         )
-    return arr.copy()
+    return np.array(problem.start, dtype=np.float64)
 
 
 def state_switching(
     start: ArrayLike,
     goal: ArrayLike,
     *,
+    model: ChainedForm | None = None,
+    **options: Any,
+) -> Plan | BatchPlan:
+    """State-switching plan: ``plan(start, goal, model=model, method="state_switching", ...)``.
+
+    See :func:`solve_state_switching` for the options.
+    """
+    return cast(
+        "Plan | BatchPlan",
+        plan(start, goal, model=model, method="state_switching", **options),
+    )
+
+
+def solve_state_switching(
+    problem: Problem,
+    *,
     switch_value: float | str | None = None,
     phase_duration: float | None = None,
     profile: Profile | str = "sinusoid",
     sequence: str = "paper",
     objective: str | None = None,
-    total_duration: float | None = None,
-    max_input: float | tuple[float, float] | None = None,
-    max_abs_xi2: float | None = None,
-) -> Plan:
+) -> Plan | BatchPlan:
     """State-switching plan: the paper's five steps, or an optimised member of its family.
 
     With the defaults this is exactly the paper's basic maneuver (five steps,
@@ -168,11 +171,13 @@ def state_switching(
 
     Parameters
     ----------
-    start : array_like, shape (3,) or (6,)
-        Positions ``(xi1, xi2, xi3)``, or a full state. The paper's sequence needs
-        zero velocities; the other sequences accept any state (they brake first).
-    goal : array_like, shape (3,) or (6,)
-        An equilibrium: positions, or a full state with zero velocities.
+    problem : Problem
+        The validated problem. On the paper's system the start may move for the
+        non-paper sequences (they brake first); the goal is at rest. Its bounds:
+        ``total_duration`` (s, energy and peak objectives), ``max_input``
+        ``(U1, U2)`` (every plan returned respects them) and ``max_abs_xi2`` (a bound
+        on ``abs(xi2)`` along the whole plan; ``tan`` of the largest allowed angle
+        for the vehicles).
     switch_value : float or "optimal", default 1.0
         Paper sequence only: level ``c != 0`` of ``xi2`` during step 2; ``"optimal"``
         chooses it for the objective.
@@ -192,45 +197,46 @@ def state_switching(
         ``"time"``: the shortest plan under ``max_input``. Defaults to ``"energy"``
         when ``total_duration`` is given, ``"time"`` when only ``max_input`` is given,
         otherwise equal phases.
-    total_duration : float, optional
-        Total duration ``T`` in s (energy and peak objectives).
-    max_input : float or (float, float), optional
-        Bounds ``(U1, U2)`` on ``abs(u1)``, ``abs(u2)``; every plan returned respects them.
-    max_abs_xi2 : float, optional
-        Bound ``b`` on ``abs(xi2)`` along the whole plan (``b = tan`` of the largest
-        allowed angle for the vehicles).
 
     Returns
     -------
-    Plan
+    Plan or BatchPlan
         Segments starting at t = 0: :class:`~chainedform.segments.Phase` (and, for a
         moving start, constant-input :class:`~chainedform.PolynomialSegment` pieces).
-        ``meta`` holds the method, the options, the levels and the goal.
+        ``meta`` holds the method, the options, the levels and the goal. A batch
+        problem gives a :class:`~chainedform.BatchPlan`.
 
     Raises
     ------
     NotAtRestError
-        If the goal moves, or the start moves with the paper's sequence.
+        If the start moves with the paper's sequence.
     InfeasibleError
         If the bounds cannot be met; the message gives the smallest bound or
         duration that works.
     ValueError, TypeError
-        For bad numbers, shapes, option values or combinations.
+        For bad option values or combinations.
     """
+    if problem.is_batch:
+        return _batch(
+            problem,
+            switch_value=switch_value,
+            phase_duration=phase_duration,
+            profile=profile,
+            sequence=sequence,
+            objective=objective,
+        )
     opts = resolve_options(
         sequence=sequence,
         objective=objective,
         profile=profile,
         switch_value=switch_value,
         phase_duration=phase_duration,
-        total_duration=total_duration,
-        max_input=max_input,
-        max_abs_xi2=max_abs_xi2,
+        total_duration=problem.total_duration,
+        max_input=problem.max_input,
+        max_abs_xi2=problem.max_abs_xi2,
     )
-    z0 = _start_state(start, opts.sequence)
-    pf = equilibrium_positions(goal, "goal")
-    if pf.ndim != 1:
-        raise ValueError("start and goal must be single equilibria here; use plan() for batches")
+    z0 = _start_state(problem, opts.sequence)
+    pf = problem.goal_positions
     goal_state = [float(pf[0]), float(pf[1]), float(pf[2]), 0.0, 0.0, 0.0]
     if opts.is_paper_default:
         assert isinstance(opts.switch_value, float) and opts.phase_duration is not None
@@ -259,11 +265,11 @@ def state_switching(
     meta["levels"] = [levels.s1, levels.s2]
     if opts.sequence == "paper":
         meta["switch_value"] = levels.s1
-    # z0 is a private finite (6,) copy (_start_state) and the segments are contiguous from
-    # t = 0 (rest_part and brake chain them): skip the re-validation (hot path)
-    plan = Plan._trusted(z0, tuple(segs), meta)
-    _check_bounds(plan, opts)
-    return plan
+    # z0 is a private finite copy and the segments are contiguous from t = 0 (rest_part
+    # and brake chain them): skip the re-validation
+    result = Plan._trusted(z0, tuple(segs), meta)
+    _check_bounds(result, opts)
+    return result
 
 
 def _check_bounds(plan: Plan, opts: SwitchingOptions) -> None:
@@ -292,41 +298,26 @@ def _check_bounds(plan: Plan, opts: SwitchingOptions) -> None:
             raise AssertionError(f"internal error: peaks {[peak1, peak2]} exceed {opts.max_input}")
 
 
-def state_switching_batch(
-    start: ArrayLike,
-    goal: ArrayLike,
+def _batch(
+    problem: Problem,
     *,
-    switch_value: float | str | None = None,
-    phase_duration: float | None = None,
-    profile: Profile | str = "sinusoid",
-    sequence: str = "paper",
-    objective: str | None = None,
-    total_duration: float | None = None,
-    max_input: float | tuple[float, float] | None = None,
-    max_abs_xi2: float | None = None,
+    switch_value: float | str | None,
+    phase_duration: float | None,
+    profile: Profile | str,
+    sequence: str,
+    objective: str | None,
 ) -> BatchPlan:
-    """Vectorised :func:`state_switching` for ``N`` problems.
+    """Vectorised plans of the paper's sequence with equal phases for ``N`` problems.
 
-    Parameters
-    ----------
-    start, goal : array_like, shape (N, 3) or (N, 6); one of them may be a single equilibrium
-    switch_value, phase_duration, profile
-        As in :func:`state_switching`, shared by all problems.
-    sequence, objective, total_duration, max_input, max_abs_xi2
-        Only the defaults: the optimised plans differ in structure between
-        problems, so plan them one at a time.
-
-    Returns
-    -------
-    BatchPlan
-        ``batch[i]`` equals ``state_switching(start[i], goal[i], ...)``.
+    ``batch[i]`` equals the plan of problem ``i``. The optimised options differ in
+    structure between problems, so they are planned one problem at a time.
     """
     extra = {
         "sequence": sequence != "paper",
         "objective": objective is not None,
-        "total_duration": total_duration is not None,
-        "max_input": max_input is not None,
-        "max_abs_xi2": max_abs_xi2 is not None,
+        "total_duration": problem.total_duration is not None,
+        "max_input": problem.max_input is not None,
+        "max_abs_xi2": problem.max_abs_xi2 is not None,
         "switch_value='optimal'": switch_value == "optimal",
     }
     given = [k for k, v in extra.items() if v]
@@ -335,19 +326,17 @@ def state_switching_batch(
             f"batch planning covers the paper's sequence with equal phases; the option(s) "
             f"{', '.join(given)} need one call per problem (plan(start[i], goal[i], ...))"
         )
+    if not problem.start_at_rest:
+        raise NotAtRestError(
+            "start must be at rest (velocities zero) for batch planning; give the 3 "
+            "positions per problem"
+        )
     c, dur, prof = _options(
         1.0 if switch_value is None else switch_value,
         1.0 if phase_duration is None else phase_duration,
         profile,
     )
-    p0 = equilibrium_positions(start, "start")
-    pf = equilibrium_positions(goal, "goal")
-    p0, pf = np.atleast_2d(p0), np.atleast_2d(pf)
-    if p0.ndim != 2 or pf.ndim != 2:
-        raise ValueError(
-            f"batch start and goal must have shape (N, 3) or (N, 6), got {p0.shape} and {pf.shape}"
-        )
-    p0, pf = np.broadcast_arrays(p0, pf)
+    p0, pf = problem.start_positions, problem.goal_positions
     disp = step_displacements(p0, pf, c)
     meta = {"method": "state_switching", "switch_value": c, "phase_duration": dur}
     # Shared step durations: BatchPlan drops the steps whose displacement is exactly 0,
@@ -355,20 +344,28 @@ def state_switching_batch(
     return BatchPlan(p0, STEP_INPUTS, (prof,) * 5, disp, np.full(5, dur), meta=meta)
 
 
-register_method(
+def state_switching_batch(
+    start: ArrayLike, goal: ArrayLike, *, model: ChainedForm | None = None, **options: Any
+) -> BatchPlan:
+    """Vectorised state switching for ``N`` problems (``(N, 3)`` or ``(N, 6)`` arrays).
+
+    ``batch[i]`` equals ``state_switching(start[i], goal[i], ...)``.
+    """
+    result = plan(np.atleast_2d(start), goal, model=model, method="state_switching", **options)
+    assert isinstance(result, BatchPlan)
+    return result
+
+
+register_planner(
     "state_switching",
-    state_switching,
-    options={
-        "switch_value",
-        "phase_duration",
-        "profile",
-        "sequence",
-        "objective",
-        "total_duration",
-        "max_input",
-        "max_abs_xi2",
-    },
-    batch=state_switching_batch,
+    solve_state_switching,
+    options={"switch_value", "phase_duration", "profile", "sequence", "objective"},
+    capabilities=Capabilities(
+        models=PAPER_MODEL,
+        moving_start=PAPER_MODEL,
+        batch=PAPER_MODEL,
+        bounds=frozenset({"total_duration", "max_input", "max_abs_xi2"}),
+    ),
     summary="state switching: the paper's five steps, or levels/time split optimised "
     "(sequence=, objective=, max_input=, max_abs_xi2=; any start)",
 )

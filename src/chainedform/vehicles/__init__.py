@@ -1,12 +1,19 @@
-"""Real vehicles in the second-order chained form: plan, check and animate physically.
+"""Real vehicles in chained form: plan, check and animate physically.
 
-Three systems named in Ito's paper, each with its own physical dynamics and
-exact maps to and from the chained form (valid for ``abs(th) < pi/2``):
+Each has its own physical dynamics and exact maps to and from its chained form
+``vehicle.model`` (valid for ``abs(th) < pi/2``). Second order, the three
+systems named in Ito's paper:
 
 * :class:`Hovercraft` (mass, yaw inertia, thrust through the centre of mass);
 * :class:`PPRArm` (two actuated prismatic joints and a passive revolute joint,
   full Lagrangian model with its mass matrix);
 * :class:`PVTOL` (planar VTOL aircraft without gravity, coupling ``eps``).
+
+First order (kinematic, the state is the pose):
+
+* :class:`Unicycle` (speed and turn rate), ``ChainedForm(1, 3)``;
+* :class:`KinematicCar` (rear-axle speed and steering rate, steering limit),
+  ``ChainedForm(1, 4)``.
 
 :func:`plan_vehicle` plans between rest poses and returns a
 :class:`VehicleTrajectory` (exact physical states and inputs, peaks, JSON and
@@ -15,8 +22,9 @@ independent check; :func:`animate` writes a GIF or MP4 and
 :func:`plot_vehicle_inputs` / :func:`plot_vehicle_path` draw figures.
 """
 
-from ._base import Glyph, Sketch, Vehicle
+from ._base import Glyph, SecondOrderVehicle, Sketch, Vehicle
 from .animation import animate
+from .car import KinematicCar
 from .chart import DEFAULT_MAX_ANGLE, chart_bound, check_chart, check_pose
 from .hovercraft import Hovercraft
 from .planning import plan_vehicle
@@ -26,14 +34,18 @@ from .pvtol import PVTOL
 from .registry import available_vehicles, get_vehicle, register_vehicle
 from .simulation import VehicleSimulation, simulate_vehicle
 from .trajectory import VehicleTrajectory, load_trajectory, trajectory_from_dict
+from .unicycle import Unicycle
 
 __all__ = [
     "DEFAULT_MAX_ANGLE",
     "PVTOL",
     "Glyph",
     "Hovercraft",
+    "KinematicCar",
     "PPRArm",
+    "SecondOrderVehicle",
     "Sketch",
+    "Unicycle",
     "Vehicle",
     "VehicleSimulation",
     "VehicleTrajectory",

@@ -1,10 +1,14 @@
-"""The vehicle contract shared by the hovercraft, the PPR arm and the PVTOL.
+"""The vehicle contract shared by every vehicle.
 
 A vehicle is a frozen, self-validating parameter dataclass that implements
-:class:`Vehicle`. Physical states are ``q = (x, y, th, x', y', th')`` in SI units
-(m, m, rad, m/s, m/s, rad/s), shape ``(..., 6)``; physical inputs ``f`` have
-shape ``(..., 2)`` with names and units given by the vehicle. Chained states
-``z`` and inputs ``u`` follow the library's convention (``(..., 6)``, ``(..., 2)``).
+:class:`Vehicle`. Its physical states ``q`` (shape ``(..., len(state_names))``,
+SI units) start with the pose ``(x, y, th)``: ``(x, y, th, x', y', th')`` for
+the second-order vehicles (hovercraft, PPR arm, PVTOL, :class:`SecondOrderVehicle`),
+the pose itself for the unicycle and ``(x, y, th, phi)`` for the kinematic car.
+Physical inputs ``f`` have shape ``(..., 2)`` with names and units given by the
+vehicle. Chained states ``z`` and inputs ``u`` are those of ``vehicle.model``
+(``(..., model.n_states)``, ``(..., 2)``); ``z[..., heading_index]`` is
+``chart_sign * tan(th)``.
 
 All three vehicles reach the chained form through ``xi2 = +-tan(th)``, so they
 share the identity ``(tan th)'' = (th'' + 2 tan(th) th'^2) / cos(th)^2`` and its
@@ -22,9 +26,11 @@ from numpy.typing import ArrayLike
 
 from .._validation import FloatArray, as_float_array
 from ..errors import ChartError
+from ..model import ChainedForm
 
 __all__ = [
     "Glyph",
+    "SecondOrderVehicle",
     "Sketch",
     "Vehicle",
     "angle_acceleration",
@@ -88,7 +94,7 @@ class Sketch:
 
 @runtime_checkable
 class Vehicle(Protocol):
-    """Protocol of a physical system with an exact map to the second-order chained form.
+    """Protocol of a physical system with an exact map to a chained form (``model``).
 
     Implementations are frozen dataclasses of physical parameters (SI units),
     validated on construction; every method is vectorised over leading dimensions.
@@ -98,8 +104,15 @@ class Vehicle(Protocol):
     state_names: ClassVar[tuple[str, ...]]
     input_names: ClassVar[tuple[str, str]]
     input_units: ClassVar[tuple[str, str]]
-    #: ``xi2 = chart_sign * tan(th)`` (+1 or -1).
+    #: ``z[heading_index] = chart_sign * tan(th)`` (+1 or -1).
     chart_sign: ClassVar[float]
+    #: Index of ``chart_sign * tan(th)`` in the chained state (1 except for the car: 2).
+    heading_index: ClassVar[int]
+
+    @property
+    def model(self) -> ChainedForm:
+        """The chained form the vehicle maps to."""
+        ...
 
     @property
     def size(self) -> float:
@@ -111,7 +124,7 @@ class Vehicle(Protocol):
         ...
 
     def dynamics(self, q: ArrayLike, f: ArrayLike) -> FloatArray:
-        """Physical right-hand side ``dq/dt``, shape ``(..., 6)``, from the vehicle's own model."""
+        """Physical right-hand side ``dq/dt``, shape of ``q``, from the vehicle's own model."""
         ...
 
     def to_chained(self, q: ArrayLike) -> FloatArray:
@@ -120,10 +133,6 @@ class Vehicle(Protocol):
 
     def from_chained(self, z: ArrayLike) -> FloatArray:
         """Physical state ``q`` of chained states ``z``."""
-        ...
-
-    def chained_accelerations(self, q: ArrayLike, acc: ArrayLike) -> FloatArray:
-        """``(xi1'', xi2'', xi3'')`` of states ``q`` with accelerations ``(x'', y'', th'')``."""
         ...
 
     def inputs_to_chained(self, q: ArrayLike, f: ArrayLike) -> FloatArray:
@@ -139,7 +148,16 @@ class Vehicle(Protocol):
         ...
 
     def sketch(self, q: ArrayLike) -> Sketch:
-        """Drawing of the vehicle in one physical state ``q`` of shape ``(6,)``."""
+        """Drawing of the vehicle in one physical state ``q``, shape ``(len(state_names),)``."""
+        ...
+
+
+@runtime_checkable
+class SecondOrderVehicle(Vehicle, Protocol):
+    """A :class:`Vehicle` of the second-order chained form, ``q = (x, y, th, x', y', th')``."""
+
+    def chained_accelerations(self, q: ArrayLike, acc: ArrayLike) -> FloatArray:
+        """``(xi1'', xi2'', xi3'')`` of states ``q`` with accelerations ``(x'', y'', th'')``."""
         ...
 
 

@@ -1,10 +1,11 @@
 """The chart of the chained coordinates and the checks that keep trajectories inside it.
 
-Every vehicle here uses ``xi2 = +-tan(th)``, which exists only for ``abs(th) < pi/2``
-and whose inputs grow like ``1 / cos(th)^2`` near the edge. A trajectory is
-accepted when its angle stays within a user-set ``max_angle`` (default 80 deg),
-i.e. ``abs(xi2) <= tan(max_angle)``; that bound is also what planners with a
-``max_abs_xi2`` option are given.
+Every vehicle here has a chained coordinate ``z[heading_index] = +-tan(th)``
+(``xi2`` for all but the car, whose ``xi3`` it is), which exists only for
+``abs(th) < pi/2`` and whose inputs grow like ``1 / cos(th)^2`` near the edge. A
+trajectory is accepted when its angle stays within a user-set ``max_angle``
+(default 80 deg), i.e. ``abs(tan th) <= tan(max_angle)``; for ``heading_index == 1``
+that bound is also what planners with a ``max_abs_xi2`` option are given.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.optimize import brentq, minimize_scalar
 
-from .._validation import FloatArray, equilibrium_positions, finite_float
+from .._validation import FloatArray, as_float_array, equilibrium_positions, finite_float
 from ..errors import ChartError
 from ..plans import Plan
 
@@ -44,8 +45,28 @@ def chart_bound(max_angle: float = DEFAULT_MAX_ANGLE) -> float:
     return math.tan(validate_max_angle(max_angle))
 
 
-def check_pose(pose: ArrayLike, name: str, max_angle: float = DEFAULT_MAX_ANGLE) -> FloatArray:
-    """A rest pose ``(x, y, th)`` (or a 6-state at rest) inside the chart, shape ``(3,)``.
+def check_pose(
+    pose: ArrayLike, name: str, max_angle: float = DEFAULT_MAX_ANGLE, *, n_state: int = 6
+) -> FloatArray:
+    """A rest pose inside the chart.
+
+    Parameters
+    ----------
+    pose : array_like
+        For a second-order vehicle (``n_state == 6``) a pose ``(x, y, th)`` or a
+        6-state at rest; for a first-order vehicle (every state is a rest state)
+        ``(x, y, th)`` or a full state of ``n_state`` numbers, the missing
+        components (the car's steering angle) taken as 0.
+    name : str
+        Argument name used in error messages.
+    max_angle : float
+        Largest accepted ``abs(th)`` in rad.
+    n_state : int
+        Length of the vehicle's physical state.
+
+    Returns
+    -------
+    ndarray, shape (3,) for ``n_state == 6``, else ``(n_state,)``
 
     Raises
     ------
@@ -54,9 +75,19 @@ def check_pose(pose: ArrayLike, name: str, max_angle: float = DEFAULT_MAX_ANGLE)
     NotAtRestError
         If a 6-vector has non-zero velocities.
     """
-    p = equilibrium_positions(pose, name)
-    if p.shape != (3,):
-        raise ValueError(f"{name} must be one pose (x, y, th), got shape {p.shape}")
+    if n_state == 6:
+        p = equilibrium_positions(pose, name)
+        if p.shape != (3,):
+            raise ValueError(f"{name} must be one pose (x, y, th), got shape {p.shape}")
+    else:
+        given = as_float_array(pose, name)
+        if given.shape not in ((3,), (n_state,)):
+            raise ValueError(
+                f"{name} must be one pose (x, y, th) or one state of {n_state} numbers, "
+                f"got shape {given.shape}"
+            )
+        p = np.zeros(n_state)
+        p[: given.size] = given
     th = float(p[2])
     limit = validate_max_angle(max_angle)
     if abs(th) > limit:
@@ -68,14 +99,16 @@ def check_pose(pose: ArrayLike, name: str, max_angle: float = DEFAULT_MAX_ANGLE)
     return p
 
 
-def _segment_xi2(plan: Plan, k: int, tau: ArrayLike) -> FloatArray:
+def _segment_xi2(plan: Plan, k: int, tau: ArrayLike, index: int = 1) -> FloatArray:
     seg = plan.segments[k]
     tau = np.asarray(tau, dtype=np.float64)
-    return np.asarray(seg.flow(plan.boundary_states[k], tau)[..., 1])
+    return np.asarray(seg.flow(plan.boundary_states[k], tau)[..., index])
 
 
-def chart_exit(plan: Plan, bound: float) -> tuple[float, float, float, float] | None:
-    """First time where ``abs(xi2)`` exceeds ``bound``, and the largest excursion.
+def chart_exit(
+    plan: Plan, bound: float, *, index: int = 1
+) -> tuple[float, float, float, float] | None:
+    """First time where ``abs(z[index])`` (default ``xi2``) exceeds ``bound``, and the peak.
 
     Each segment is sampled at 257 points and every sampled local maximum of
     ``abs(xi2)`` is refined by bounded scalar minimisation, so excursions
@@ -88,13 +121,13 @@ def chart_exit(plan: Plan, bound: float) -> tuple[float, float, float, float] | 
         crossing time (s) and ``xi2`` there, and the time and value of the largest ``abs(xi2)``.
     """
     if not plan.segments:
-        x2 = float(plan.start[1])
+        x2 = float(plan.start[index])
         return None if abs(x2) <= bound else (plan.t0, x2, plan.t0, x2)
     first: tuple[float, float] | None = None
     peak = (-1.0, plan.t0, 0.0)
     for k, seg in enumerate(plan.segments):
         tau = np.linspace(0.0, seg.duration, _SAMPLES_PER_SEGMENT)
-        a = np.abs(_segment_xi2(plan, k, tau))
+        a = np.abs(_segment_xi2(plan, k, tau, index))
         left = np.concatenate([[-np.inf], a[:-1]])
         right = np.concatenate([a[1:], [-np.inf]])
         is_max = (a >= left) & (a >= right) & ((a > left) | (a > right))
@@ -105,7 +138,7 @@ def chart_exit(plan: Plan, bound: float) -> tuple[float, float, float, float] | 
         for i in candidates:
             lo, hi = tau[max(i - 1, 0)], tau[min(i + 1, tau.size - 1)]
             res = minimize_scalar(
-                lambda s, k=k: -abs(float(_segment_xi2(plan, k, s))),
+                lambda s, k=k: -abs(float(_segment_xi2(plan, k, s, index))),
                 bounds=(lo, hi),
                 method="bounded",
                 options={"xatol": 1e-12 * max(seg.duration, 1.0)},
@@ -113,42 +146,44 @@ def chart_exit(plan: Plan, bound: float) -> tuple[float, float, float, float] | 
             t_best, v_best = (float(res.x), -float(res.fun)) if -res.fun > a[i] else (tau[i], a[i])
             refined.append((t_best, v_best))
             if v_best > peak[0]:
-                peak = (v_best, seg.start + t_best, float(_segment_xi2(plan, k, t_best)))
+                peak = (v_best, seg.start + t_best, float(_segment_xi2(plan, k, t_best, index)))
         if first is None:
             over = [(t, v) for t, v in refined if v > bound]
             over_samples = np.flatnonzero(a > bound)
             if over or over_samples.size:
                 t_over = min([t for t, _ in over] + [float(tau[j]) for j in over_samples[:1]])
-                first = _first_crossing(plan, k, tau, bound, t_over)
+                first = _first_crossing(plan, k, tau, bound, t_over, index)
     if first is None:
         return None
     return first[0], first[1], peak[1], peak[2]
 
 
 def _first_crossing(
-    plan: Plan, k: int, tau: FloatArray, bound: float, t_over: float
+    plan: Plan, k: int, tau: FloatArray, bound: float, t_over: float, index: int = 1
 ) -> tuple[float, float]:
     """Earliest local time before ``t_over`` where ``abs(xi2)`` reaches ``bound`` (brentq)."""
     seg = plan.segments[k]
     grid = np.append(tau[tau < t_over], t_over)
-    a = np.abs(_segment_xi2(plan, k, grid))
+    a = np.abs(_segment_xi2(plan, k, grid, index))
     idx = int(np.flatnonzero(a > bound)[0])
     if idx == 0:
         t_cross = 0.0
     else:
         t_cross = float(
             brentq(
-                lambda s: abs(float(_segment_xi2(plan, k, s))) - bound,
+                lambda s: abs(float(_segment_xi2(plan, k, s, index))) - bound,
                 grid[idx - 1],
                 grid[idx],
                 xtol=1e-14 * max(seg.duration, 1.0),
             )
         )
-    return seg.start + t_cross, float(_segment_xi2(plan, k, t_cross))
+    return seg.start + t_cross, float(_segment_xi2(plan, k, t_cross, index))
 
 
-def check_chart(plan: Plan, max_angle: float = DEFAULT_MAX_ANGLE, *, sign: float = 1.0) -> None:
-    """Raise ``ChartError`` if the plan's angle ``th = sign * atan(xi2)`` exceeds ``max_angle``.
+def check_chart(
+    plan: Plan, max_angle: float = DEFAULT_MAX_ANGLE, *, sign: float = 1.0, index: int = 1
+) -> None:
+    """Raise ``ChartError`` if the plan's angle ``th = sign * atan(z[index])`` passes ``max_angle``.
 
     Parameters
     ----------
@@ -159,6 +194,8 @@ def check_chart(plan: Plan, max_angle: float = DEFAULT_MAX_ANGLE, *, sign: float
     sign : float
         ``+1`` when ``xi2 = tan th`` (hovercraft, PPR), ``-1`` when ``xi2 = -tan th`` (PVTOL);
         only used to report the physical angle.
+    index : int
+        Position of ``sign * tan(th)`` in the chained state (the vehicle's ``heading_index``).
 
     Raises
     ------
@@ -166,7 +203,7 @@ def check_chart(plan: Plan, max_angle: float = DEFAULT_MAX_ANGLE, *, sign: float
         Naming the first time the angle passes ``max_angle`` and the largest angle reached.
     """
     limit = validate_max_angle(max_angle)
-    found = chart_exit(plan, math.tan(limit))
+    found = chart_exit(plan, math.tan(limit), index=index)
     if found is None:
         return
     t_exit, x_exit, t_peak, x_peak = found

@@ -23,6 +23,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._validation import FloatArray, positive_float
+from ..model import SECOND_ORDER, ChainedForm
 from ._base import (
     Glyph,
     Sketch,
@@ -64,6 +65,7 @@ class Hovercraft:
     state_names: ClassVar[tuple[str, ...]] = ("x", "y", "th", "x'", "y'", "th'")
     input_names: ClassVar[tuple[str, str]] = ("F", "tau")
     chart_sign: ClassVar[float] = 1.0  # xi2 = chart_sign * tan(th)
+    heading_index: ClassVar[int] = 1
     input_units: ClassVar[tuple[str, str]] = ("N", "N m")
 
     def __post_init__(self) -> None:
@@ -71,6 +73,11 @@ class Hovercraft:
             object.__setattr__(
                 self, name, positive_float(getattr(self, name), f"Hovercraft.{name}")
             )
+
+    @property
+    def model(self) -> ChainedForm:
+        """The second-order chained form, ``ChainedForm(order=2, length=3)``."""
+        return SECOND_ORDER
 
     @property
     def size(self) -> float:

@@ -7,6 +7,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ..errors import ChartError
+from ..model import SECOND_ORDER
 from ..planners import get_method, plan
 from ..plans import Plan
 from ._base import Vehicle
@@ -21,11 +23,26 @@ CHART_OPTION = "max_abs_xi2"
 
 
 def pose_to_chained(vehicle: Vehicle, pose: ArrayLike, name: str = "pose") -> np.ndarray:
-    """Chained positions ``(xi1, xi2, xi3)`` of a rest pose ``(x, y, th)``, shape ``(3,)``."""
-    p = check_pose(pose, name, 0.5 * np.pi - 1e-12)
-    q = np.zeros(6)
+    """Chained positions of a rest pose, shape ``(vehicle.model.length,)``.
+
+    ``pose`` is ``(x, y, th)``; a first-order vehicle also takes its full state
+    (the car's ``(x, y, th, phi)``; ``phi = 0`` when left out).
+    """
+    n_state = len(vehicle.state_names)
+    p = check_pose(pose, name, 0.5 * np.pi - 1e-12, n_state=n_state)
+    model = vehicle.model
+    if model.order == 1:
+        check = getattr(vehicle, "check_state", None)
+        if callable(check):
+            check(p, name)  # a ChartError naming the pose (steering limit)
+        return vehicle.to_chained(p)
+    q = np.zeros(n_state)
     q[:3] = p
-    return vehicle.to_chained(q)[:3]
+    try:
+        z = vehicle.to_chained(q)
+    except ChartError as exc:
+        raise ChartError(f"{name}: {exc}") from None
+    return z[: model.length]
 
 
 def plan_vehicle(
@@ -50,7 +67,8 @@ def plan_vehicle(
         ``"pvtol"``) with default parameters.
     start_pose, goal_pose : array_like, shape (3,)
         Poses ``(x, y, th)`` in m, m, rad (for the PPR arm: joint values), at rest;
-        6-vectors with zero velocities are accepted too.
+        6-vectors with zero velocities are accepted too, and for the car
+        ``(x, y, th, phi)`` (``phi = 0`` by default).
     method : str
         A chained planner, see :func:`chainedform.available_methods`.
     max_angle : float
@@ -74,13 +92,20 @@ def plan_vehicle(
         For bad poses, parameters or planner options.
     """
     vehicle = get_vehicle(vehicle)
-    check_pose(start_pose, "start_pose", max_angle)
-    check_pose(goal_pose, "goal_pose", max_angle)
+    n_state = len(vehicle.state_names)
+    check_pose(start_pose, "start_pose", max_angle, n_state=n_state)
+    check_pose(goal_pose, "goal_pose", max_angle, n_state=n_state)
     start = pose_to_chained(vehicle, start_pose, "start_pose")
     goal = pose_to_chained(vehicle, goal_pose, "goal_pose")
     options = dict(planner_options)
-    if CHART_OPTION in get_method(method).options and CHART_OPTION not in options:
+    if (
+        vehicle.heading_index == 1  # the car's xi2 is curvature, not tan(th)
+        and CHART_OPTION in get_method(method).options
+        and CHART_OPTION not in options
+    ):
         options[CHART_OPTION] = chart_bound(max_angle)
+    if vehicle.model != SECOND_ORDER:
+        options["model"] = vehicle.model
     result = plan(start, goal, method=method, **options)
     if not isinstance(result, Plan):
         raise TypeError(f"method {method!r} returned {type(result).__name__}, expected a Plan")

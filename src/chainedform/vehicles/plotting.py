@@ -202,6 +202,13 @@ def plot_vehicle_inputs(
         bound = math.degrees(trajectory.max_angle)
         limits = [ax.axhline(s * bound, color="C3", ls=":", lw=1.0) for s in (-1, 1)]
         ax.set_ylabel("th [deg]")
+        if "phi" in vehicle.state_names:  # the car: steering angle and its limit too
+            i_phi = vehicle.state_names.index("phi")
+            (line,) = ax.plot(t, np.degrees(q[:, i_phi]), color="C1", lw=1.2, ls="--")
+            lines.append(line)
+            lock = math.degrees(float(getattr(vehicle, "max_steering", math.pi / 2)))
+            limits += [ax.axhline(s * lock, color="C1", ls=":", lw=1.0) for s in (-1, 1)]
+            ax.set_ylabel("th, phi (dashed) [deg]")
     switches = []
     for ax in ax_list:
         ax.grid(True, alpha=0.3)

@@ -31,6 +31,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._validation import FloatArray, finite_float, nonzero_float, positive_float
+from ..model import SECOND_ORDER, ChainedForm
 from ._base import (
     Glyph,
     Sketch,
@@ -80,6 +81,7 @@ class PPRArm:
     state_names: ClassVar[tuple[str, ...]] = ("x", "y", "th", "x'", "y'", "th'")
     input_names: ClassVar[tuple[str, str]] = ("F1", "F2")
     chart_sign: ClassVar[float] = 1.0  # xi2 = chart_sign * tan(th)
+    heading_index: ClassVar[int] = 1
     input_units: ClassVar[tuple[str, str]] = ("N", "N")
 
     def __post_init__(self) -> None:
@@ -110,6 +112,11 @@ class PPRArm:
     def percussion_distance(self) -> float:
         """``K = (I3 + m3 d^2) / (m3 d)`` in m: joint to centre of percussion."""
         return (self.inertia3 + self.m3 * self.d**2) / (self.m3 * self.d)
+
+    @property
+    def model(self) -> ChainedForm:
+        """The second-order chained form, ``ChainedForm(order=2, length=3)``."""
+        return SECOND_ORDER
 
     @property
     def size(self) -> float:

@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._validation import FloatArray, finite_float, positive_float
+from ..model import SECOND_ORDER, ChainedForm
 from ._base import (
     Glyph,
     Sketch,
@@ -61,11 +62,17 @@ class PVTOL:
     state_names: ClassVar[tuple[str, ...]] = ("x", "y", "th", "x'", "y'", "th'")
     input_names: ClassVar[tuple[str, str]] = ("v1", "v2")
     chart_sign: ClassVar[float] = -1.0  # xi2 = chart_sign * tan(th)
+    heading_index: ClassVar[int] = 1
     input_units: ClassVar[tuple[str, str]] = ("m/s^2", "rad/s^2")
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "eps", finite_float(self.eps, "PVTOL.eps"))
         object.__setattr__(self, "span", positive_float(self.span, "PVTOL.span"))
+
+    @property
+    def model(self) -> ChainedForm:
+        """The second-order chained form, ``ChainedForm(order=2, length=3)``."""
+        return SECOND_ORDER
 
     @property
     def size(self) -> float:

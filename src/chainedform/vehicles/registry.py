@@ -6,9 +6,11 @@ from collections.abc import Callable
 from typing import Any
 
 from ._base import Vehicle
+from .car import KinematicCar
 from .hovercraft import Hovercraft
 from .ppr import PPRArm
 from .pvtol import PVTOL
+from .unicycle import Unicycle
 
 __all__ = ["available_vehicles", "get_vehicle", "register_vehicle", "vehicle_factory"]
 
@@ -16,6 +18,8 @@ _VEHICLES: dict[str, Callable[..., Vehicle]] = {
     Hovercraft.kind: Hovercraft,
     PPRArm.kind: PPRArm,
     PVTOL.kind: PVTOL,
+    Unicycle.kind: Unicycle,
+    KinematicCar.kind: KinematicCar,
 }
 
 

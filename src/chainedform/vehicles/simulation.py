@@ -33,20 +33,21 @@ class VehicleSimulation:
     ----------
     t : ndarray, shape (m,)
         Output times in s.
-    states : ndarray, shape (m, 6)
+    states : ndarray, shape (m, n)
         Integrated physical states.
     inputs : ndarray, shape (m, 2)
         Physical inputs applied at ``t`` (right-continuous).
     max_deviation : float
         ``max abs(states - trajectory.states(t))`` over times and components.
     final_error : float
-        ``max abs(states[-1] - goal state)`` over the six components.
+        ``max abs(states[-1] - goal state)`` over all ``n`` components.
     position_error : float
         Euclidean distance in m between the final and the goal ``(x, y)``.
     angle_error : float
         ``abs`` of the final angle error in rad.
     velocity_error : float
-        Largest ``abs`` final velocity component (the goal is at rest).
+        Largest ``abs`` final velocity component (the goal is at rest); 0 for a
+        first-order vehicle, whose state holds no velocities.
     n_rhs : int
         Right-hand-side evaluations.
     """
@@ -63,7 +64,7 @@ class VehicleSimulation:
 
     @property
     def final_state(self) -> FloatArray:
-        """Integrated state at the last time, shape ``(6,)``."""
+        """Integrated state at the last time, shape ``(n,)``."""
         return self.states[-1]
 
 
@@ -125,7 +126,7 @@ def simulate_vehicle(
         raise ValueError(f"t_eval must be non-empty and within the trajectory's [{lo}, {hi}] s")
     times = np.sort(times)
     state = vehicle.from_chained(plan.start)
-    states = np.empty((times.size, 6))
+    states = np.empty((times.size, state.shape[-1]))
     states[:] = state
     n_rhs = 0
     pieces = _pieces(trajectory)
@@ -161,6 +162,7 @@ def simulate_vehicle(
     exact = trajectory.states(times)
     goal = trajectory.goal_state
     end = states[-1] if times[-1] == hi else state
+    velocities = end[3:] if vehicle.model.order >= 2 else end[:0]
     return VehicleSimulation(
         t=times,
         states=states,
@@ -169,6 +171,6 @@ def simulate_vehicle(
         final_error=float(np.max(np.abs(end - goal))),
         position_error=float(np.hypot(*(end[:2] - goal[:2]))),
         angle_error=float(abs(end[2] - goal[2])),
-        velocity_error=float(np.max(np.abs(end[3:]))),
+        velocity_error=float(np.max(np.abs(velocities), initial=0.0)),
         n_rhs=n_rhs,
     )

@@ -8,7 +8,8 @@ chained states and inputs, so they are exact too. Files:
   "vehicle": {"kind": ..., "params": {...}}, "max_angle": rad,
   "plan": <a chainedform.plan dict>, "summary": {...}}``; ``summary`` (poses,
   duration, peaks) is written for readers and ignored when loading;
-* CSV with columns ``t``, the physical states and inputs, then ``z1..z6, u1, u2``.
+* CSV with columns ``t``, the physical states and inputs, then the chained
+  states and inputs ``z1..zN, u1, u2`` (``N = vehicle.model.n_states``).
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._validation import FloatArray
-from ..errors import PlanFormatError
+from ..errors import ChartError, PlanFormatError
 from ..io import plan_from_dict, plan_to_dict
 from ..plans import Plan
 from ._base import Vehicle
@@ -49,14 +50,15 @@ class VehicleTrajectory:
     """A chained plan for a vehicle, with exact physical states and inputs.
 
     Construction checks the chart: the angle must stay within ``max_angle``
-    throughout, otherwise :class:`~chainedform.errors.ChartError` names the time.
+    throughout (and a car's steering angle below its ``max_steering``), otherwise
+    :class:`~chainedform.errors.ChartError` names the time.
 
     Parameters
     ----------
     vehicle : Vehicle
         The physical system (see :mod:`chainedform.vehicles`).
     plan : Plan
-        A plan of the second-order chained form in the vehicle's chained coordinates.
+        A plan of ``vehicle.model`` in the vehicle's chained coordinates.
     max_angle : float
         Largest accepted ``abs(th)`` in rad, in ``(0, pi/2)``; default 80 deg.
     """
@@ -75,8 +77,45 @@ class VehicleTrajectory:
             raise TypeError(
                 f"plan must be a chainedform.Plan (one problem), got {type(self.plan).__name__}"
             )
+        n_states = self.vehicle.model.n_states
+        plan_model = getattr(self.plan, "model", None)
+        if (plan_model is not None and plan_model != self.vehicle.model) or np.shape(
+            self.plan.start
+        )[-1] != n_states:
+            raise ValueError(
+                f"the plan is not one of the {self.vehicle.kind}'s chained form "
+                f"{self.vehicle.model} (its start has {np.shape(self.plan.start)[-1]} states)"
+            )
         object.__setattr__(self, "max_angle", validate_max_angle(self.max_angle))
-        check_chart(self.plan, self.max_angle, sign=self.vehicle.chart_sign)
+        check_chart(
+            self.plan,
+            self.max_angle,
+            sign=self.vehicle.chart_sign,
+            index=self.vehicle.heading_index,
+        )
+        self._check_steering()
+
+    def _check_steering(self) -> None:
+        """``ChartError`` if a vehicle with ``steering_angle`` reaches its ``max_steering``."""
+        steering = getattr(self.vehicle, "steering_angle", None)
+        if not callable(steering):
+            return
+        limit = float(getattr(self.vehicle, "max_steering"))  # noqa: B009
+        plan = self.plan
+
+        def phi(k: int, tau: FloatArray) -> FloatArray:
+            z = plan.segments[k].flow(plan.boundary_states[k], tau)
+            return np.asarray(steering(z))[..., None]
+
+        peak, when = segment_peaks(phi, plan, 1)
+        start = abs(float(steering(plan.start)))
+        value, t_peak = (start, plan.t0) if start >= peak[0] else (float(peak[0]), float(when[0]))
+        if value >= limit:
+            raise ChartError(
+                f"the trajectory's steering angle reaches {math.degrees(value):.4g} deg at "
+                f"t = {t_peak:.6g} s, at or beyond max_steering = {math.degrees(limit):.4g} deg; "
+                "plan a longer or gentler motion (smaller switch_value) or raise max_steering"
+            )
 
     # ------------------------------------------------------------------ timing
     @property
@@ -101,7 +140,7 @@ class VehicleTrajectory:
 
     # -------------------------------------------------------------- evaluation
     def states(self, t: ArrayLike) -> FloatArray:
-        """Exact physical states at times ``t`` (s): shape ``t.shape + (6,)``."""
+        """Exact physical states at times ``t`` (s): shape ``t.shape + (len(state_names),)``."""
         return self.vehicle.from_chained(self.plan.states(t))
 
     def inputs(self, t: ArrayLike) -> FloatArray:
@@ -109,7 +148,7 @@ class VehicleTrajectory:
         return self.vehicle.inputs_from_chained(self.plan.states(t), self.plan.inputs(t))
 
     def chained_states(self, t: ArrayLike) -> FloatArray:
-        """Chained states ``z`` at times ``t``: ``t.shape + (6,)``."""
+        """Chained states ``z`` at times ``t``: ``t.shape + (model.n_states,)``."""
         return self.plan.states(t)
 
     def chained_inputs(self, t: ArrayLike) -> FloatArray:
@@ -121,7 +160,7 @@ class VehicleTrajectory:
 
         Returns
         -------
-        q : ndarray, shape tau.shape + (6,)
+        q : ndarray, shape tau.shape + (len(state_names),)
         f : ndarray, shape tau.shape + (2,)
             Inputs of segment ``k`` itself, also at its end (the left limit there).
         """
@@ -131,7 +170,7 @@ class VehicleTrajectory:
         return self.vehicle.from_chained(z), self.vehicle.inputs_from_chained(z, seg.inputs(tau))
 
     def sample(self, n: int = 501) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """Times ``(m,)``, physical states ``(m, 6)``, inputs ``(m, 2)``; grid with breakpoints."""
+        """Times ``(m,)``, physical states ``(m, n)``, inputs ``(m, 2)``; grid with breakpoints."""
         t = self.plan.time_grid(n)
         return t, self.states(t), self.inputs(t)
 
@@ -143,7 +182,7 @@ class VehicleTrajectory:
 
     @property
     def goal_state(self) -> FloatArray:
-        """Physical goal state: the planner's ``meta["goal"]`` or the final state, ``(6,)``."""
+        """Physical goal state: the planner's ``meta["goal"]`` or the final state, ``(n,)``."""
         goal = (self.plan.meta or {}).get("goal")
         z = self.plan.final_state if goal is None else np.asarray(goal, dtype=np.float64)
         return self.vehicle.from_chained(z)
@@ -155,7 +194,7 @@ class VehicleTrajectory:
 
     @property
     def final_state(self) -> FloatArray:
-        """Exact physical state at the final time, shape ``(6,)``."""
+        """Exact physical state at the final time, shape ``(len(state_names),)``."""
         return self.vehicle.from_chained(self.plan.final_state)
 
     @cached_property
@@ -218,7 +257,8 @@ class VehicleTrajectory:
     def csv_columns(self) -> tuple[str, ...]:
         """Column names of :meth:`write_csv`."""
         phys = tuple(n.replace("'", "_dot") for n in self.vehicle.state_names)
-        chained = ("z1", "z2", "z3", "z4", "z5", "z6", "u1", "u2")
+        model = self.vehicle.model
+        chained = (*model.state_names, *model.input_names)
         return ("t", *phys, *self.vehicle.input_names, *chained)
 
     def write_csv(

@@ -1,0 +1,191 @@
+"""Private: the exact flow of any chained form under quasi-polynomial inputs.
+
+A segment describes its input law as :class:`InputPiece` objects: on each piece,
+``u1`` and ``u2`` are quasi-polynomials (:mod:`chainedform._quasipoly`) of the
+piece's normalised time ``x = (tau - offset) / duration``. For the chained form
+of order ``k`` and length ``n``, every coordinate's ``k``-th derivative is then a
+quasi-polynomial (``u1``, ``u2``, or ``xi_{j-1} u1``), so integrating ``k`` times
+from the piece's start state gives every state exactly. Every segment kind
+evaluates its flow, end state and energy here, for every model.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from . import _quasipoly as qp
+from ._validation import FloatArray
+from .model import ChainedForm
+
+__all__ = [
+    "InputPiece",
+    "chain_coefficients",
+    "pieces_energy",
+    "pieces_flow",
+    "pieces_inputs",
+]
+
+
+@dataclass(frozen=True, eq=False)
+class InputPiece:
+    """Inputs on ``[offset, offset + duration]`` of a segment's local time.
+
+    Parameters
+    ----------
+    offset, duration : float
+        Start (s, local to the segment) and length (s, > 0) of the piece.
+    u1, u2 : ndarray, shape (M, F)
+        Quasi-polynomial coefficients of each input in ``x in [0, 1]`` (input units).
+    w : float
+        Base angular frequency of the coefficients, rad per unit ``x``.
+    """
+
+    offset: float
+    duration: float
+    u1: qp.Coeffs
+    u2: qp.Coeffs
+    w: float
+
+
+def chain_coefficients(
+    model: ChainedForm,
+    z0: ArrayLike,
+    u1: qp.Coeffs,
+    u2: qp.Coeffs,
+    duration: ArrayLike,
+    w: float,
+) -> qp.Coeffs:
+    """Coefficients of every state on one piece.
+
+    Parameters
+    ----------
+    model : ChainedForm
+    z0 : array_like, shape (..., n_states)
+        States at the start of the piece.
+    u1, u2 : ndarray, shape (..., M, F)
+        Input coefficients in ``x``; batch dimensions broadcast with ``z0``'s.
+    duration : array_like, shape (...)
+        Piece durations in s.
+    w : float
+        Base angular frequency (rad per unit ``x``).
+
+    Returns
+    -------
+    ndarray, shape (..., n_states, M', F')
+        Coefficients of each state in ``x``, in the model's state order.
+    """
+    z0 = np.asarray(z0, dtype=np.float64)
+    h = np.asarray(duration, dtype=np.float64)
+    n, k = model.length, model.order
+    coords: list[list[qp.Coeffs]] = []
+    for i in range(n):
+        if i == 0:
+            top = u1
+        elif i == 1:
+            top = u2
+        else:
+            top = qp.multiply(coords[i - 1][0], u1)
+        derivs: list[qp.Coeffs] = [top] * (k + 1)
+        for d in range(k - 1, -1, -1):
+            c = qp.scale(qp.integrate(derivs[d + 1], w), h)
+            lead = np.broadcast_shapes(c.shape[:-2], z0.shape[:-1])
+            c = np.broadcast_to(c, (*lead, *c.shape[-2:])).copy()
+            c[..., 0, (c.shape[-1] - 1) // 2] += z0[..., d * n + i]
+            derivs[d] = c
+        coords.append(derivs[:k])
+    states = [coords[i][d] for d in range(k) for i in range(n)]
+    n_powers = max(c.shape[-2] for c in states)
+    n_freqs = max(c.shape[-1] for c in states)
+    lead = np.broadcast_shapes(*(c.shape[:-2] for c in states))
+    dtype = np.result_type(*(c.dtype for c in states))
+    out = np.zeros((*lead, len(states), n_powers, n_freqs), dtype=dtype)
+    for idx, c in enumerate(states):
+        out[..., idx, :, :] = qp.pad_to(c, n_powers, n_freqs)
+    return out
+
+
+def pieces_flow(
+    pieces: Sequence[InputPiece], model: ChainedForm, z0: ArrayLike, tau: ArrayLike
+) -> FloatArray:
+    """Exact states at local times ``tau`` (any shape, in ``[0, T]``): ``tau.shape + (n_states,)``.
+
+    Times on a boundary between pieces are evaluated on the later piece (the
+    states are continuous, so either side gives the same value).
+    """
+    z = np.asarray(z0, dtype=np.float64)
+    if z.shape != (model.n_states,):
+        raise ValueError(
+            f"the segment's start state must have shape ({model.n_states},) for {model}, "
+            f"got {z.shape}"
+        )
+    tau = np.asarray(tau, dtype=np.float64)
+    flat = tau.reshape(-1)
+    out = np.empty((flat.size, model.n_states))
+    last = len(pieces) - 1
+    for idx, piece in enumerate(pieces):
+        coeffs = chain_coefficients(model, z, piece.u1, piece.u2, piece.duration, piece.w)
+        lo = piece.offset
+        hi = piece.offset + piece.duration
+        mask = (flat >= lo) & ((flat < hi) | (idx == last))
+        if idx == 0:
+            mask |= flat < lo
+        if np.any(mask):
+            x = (flat[mask] - lo) / piece.duration
+            out[mask] = qp.evaluate(coeffs, piece.w, x[None, :]).T
+        if idx < last:
+            z = qp.at_one(coeffs, piece.w)
+    return out.reshape(*tau.shape, model.n_states)
+
+
+def pieces_end(pieces: Sequence[InputPiece], model: ChainedForm, z0: ArrayLike) -> FloatArray:
+    """Exact state at the end of the last piece, shape ``(n_states,)``."""
+    z = np.asarray(z0, dtype=np.float64)
+    for piece in pieces:
+        coeffs = chain_coefficients(model, z, piece.u1, piece.u2, piece.duration, piece.w)
+        z = qp.at_one(coeffs, piece.w)
+    return z
+
+
+def pieces_inputs(pieces: Sequence[InputPiece], tau: ArrayLike) -> FloatArray:
+    """Inputs at local times ``tau``, right-continuous at piece boundaries: ``tau.shape + (2,)``."""
+    tau = np.asarray(tau, dtype=np.float64)
+    flat = tau.reshape(-1)
+    out = np.zeros((flat.size, 2))
+    last = len(pieces) - 1
+    for idx, piece in enumerate(pieces):
+        lo = piece.offset
+        hi = piece.offset + piece.duration
+        mask = (flat >= lo) & ((flat < hi) | (idx == last))
+        if idx == 0:
+            mask |= flat < lo
+        if np.any(mask):
+            x = (flat[mask] - lo) / piece.duration
+            out[mask, 0] = qp.evaluate(piece.u1, piece.w, x)
+            out[mask, 1] = qp.evaluate(piece.u2, piece.w, x)
+    return out.reshape(*tau.shape, 2)
+
+
+def pieces_energy(pieces: Sequence[InputPiece]) -> float:
+    """Exact ``integral (u1**2 + u2**2) dtau`` over the pieces."""
+    total = 0.0
+    for piece in pieces:
+        for u in (piece.u1, piece.u2):
+            if np.any(u):
+                total += piece.duration * float(
+                    qp.at_one(qp.integrate(qp.multiply(u, u), piece.w), piece.w)
+                )
+    return total
+
+
+def pieces_peaks(pieces: Sequence[InputPiece]) -> FloatArray:
+    """Exact ``(max abs(u1), max abs(u2))`` over the pieces, shape ``(2,)``."""
+    peak = np.zeros(2)
+    for piece in pieces:
+        for i, u in enumerate((piece.u1, piece.u2)):
+            if np.any(u):
+                peak[i] = max(peak[i], qp.abs_max(u, piece.w))
+    return peak

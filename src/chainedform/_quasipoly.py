@@ -1,0 +1,216 @@
+"""Private: exact arithmetic on quasi-polynomials, the one engine behind every flow.
+
+A quasi-polynomial in a local variable ``x`` (normalised time on a piece) is
+
+    f(x) = Re sum_{m, j} c[m, j] x**m exp(i (j - J) w x),     j = 0..2J
+
+stored as a coefficient array ``c`` of shape ``(..., M, 2J + 1)`` (leading batch
+dimensions allowed) together with a base angular frequency ``w`` (rad per unit
+of ``x``) that all operands of an operation share. Polynomials are ``J = 0``
+(and may be real arrays); the sinusoid profile is ``J = 1``; products of
+sinusoids raise ``J``. Products, antiderivatives and derivatives of such sums
+are again such sums, so the states of any chained form driven by polynomial
+and sinusoidal inputs are computed exactly (up to rounding) by this module.
+"""
+
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+__all__ = [
+    "abs_max",
+    "at_one",
+    "derivative",
+    "evaluate",
+    "integrate",
+    "multiply",
+    "pad_to",
+    "reparametrise",
+    "scale",
+]
+
+Coeffs = NDArray[np.generic]
+
+
+def pad_to(c: Coeffs, n_powers: int, n_freqs: int) -> Coeffs:
+    """``c`` padded with zeros to shape ``(..., n_powers, n_freqs)`` (frequencies centred)."""
+    m, f = c.shape[-2:]
+    if (m, f) == (n_powers, n_freqs):
+        return c
+    extra = (n_freqs - f) // 2
+    out = np.zeros((*c.shape[:-2], n_powers, n_freqs), dtype=c.dtype)
+    out[..., :m, extra : extra + f] = c
+    return out
+
+
+def scale(c: Coeffs, factor: ArrayLike) -> Coeffs:
+    """``factor * c`` with ``factor`` of shape ``(...)`` (one number per batch entry)."""
+    return np.asarray(factor)[..., None, None] * c
+
+
+def multiply(a: Coeffs, b: Coeffs) -> Coeffs:
+    """Coefficients of the product ``f_a f_b`` (shape ``(..., Ma + Mb - 1, Fa + Fb - 1)``)."""
+    ma, fa = a.shape[-2:]
+    mb, fb = b.shape[-2:]
+    if ma * fa > mb * fb:
+        a, b, ma, fa, mb, fb = b, a, mb, fb, ma, fa
+    lead = np.broadcast_shapes(a.shape[:-2], b.shape[:-2])
+    dtype = np.result_type(a.dtype, b.dtype)
+    out = np.zeros((*lead, ma + mb - 1, fa + fb - 1), dtype=dtype)
+    for m in range(ma):
+        for f in range(fa):
+            coef = a[..., m, f]
+            if not np.any(coef):
+                continue
+            out[..., m : m + mb, f : f + fb] += coef[..., None, None] * b
+    return out
+
+
+@lru_cache(maxsize=256)
+def _integration_maps(n_powers: int, n_freqs: int, w: float) -> tuple[NDArray, NDArray]:
+    """Maps ``G[f]`` (``(M + 1, M)``) and ``g[f]`` (``(M,)``) of the antiderivative from 0.
+
+    For ``lam = i (f - J) w != 0``:
+    ``integral_0^x r**m e^(lam r) dr = e^(lam x) sum_l (-1)**l m!/(m-l)! x**(m-l) / lam**(l+1)
+    - (-1)**m m! / lam**(m+1)``; the constant goes to the ``x**0`` term of frequency 0.
+    """
+    half = (n_freqs - 1) // 2
+    gmat = np.zeros((n_freqs, n_powers + 1, n_powers), dtype=np.complex128)
+    const = np.zeros((n_freqs, n_powers), dtype=np.complex128)
+    for f in range(n_freqs):
+        j = f - half
+        if j == 0:
+            for m in range(n_powers):
+                gmat[f, m + 1, m] = 1.0 / (m + 1)
+            continue
+        lam = 1j * j * w
+        for m in range(n_powers):
+            fact = 1.0
+            for ell in range(m + 1):
+                gmat[f, m - ell, m] = (-1) ** ell * fact / lam ** (ell + 1)
+                fact *= m - ell
+            const[f, m] = -((-1) ** m) * math.factorial(m) / lam ** (m + 1)
+    gmat.setflags(write=False)
+    const.setflags(write=False)
+    return gmat, const
+
+
+def integrate(c: Coeffs, w: float) -> Coeffs:
+    """Antiderivative vanishing at ``x = 0``: shape ``(..., M + 1, F)``."""
+    m, f = c.shape[-2:]
+    if f == 1:
+        out = np.zeros((*c.shape[:-2], m + 1, 1), dtype=c.dtype)
+        out[..., 1:, 0] = c[..., :, 0] / np.arange(1, m + 1)
+        return out
+    gmat, const = _integration_maps(m, f, float(w))
+    # out[..., p, f] = sum_m G[f, p, m] c[..., m, f]
+    out = np.einsum("fpm,...mf->...pf", gmat, c)
+    out[..., 0, (f - 1) // 2] += np.einsum("fm,...mf->...", const, c)
+    return out
+
+
+def derivative(c: Coeffs, w: float) -> Coeffs:
+    """Coefficients of ``f'(x)`` (same shape)."""
+    m, f = c.shape[-2:]
+    freq = 1j * w * (np.arange(f) - (f - 1) // 2)
+    out = c * freq if f > 1 else np.zeros_like(c)
+    if m > 1:
+        out = out.astype(np.result_type(out.dtype, c.dtype), copy=True)
+        out[..., :-1, :] += c[..., 1:, :] * np.arange(1, m)[:, None]
+    return out
+
+
+def evaluate(c: Coeffs, w: float, x: ArrayLike) -> NDArray[np.float64]:
+    """Values at points ``x`` of shape ``(..., S)`` (broadcast with ``c``'s batch): ``(..., S)``."""
+    x = np.asarray(x, dtype=np.float64)
+    m, f = c.shape[-2:]
+    powers = x[..., None] ** np.arange(m)  # (..., S, M)
+    partial = powers @ c  # (..., S, F)
+    if f == 1:
+        return np.asarray(partial[..., 0].real, dtype=np.float64)
+    # f(x) = f(0) + sum_j c[0, j] (e^(i j w x) - 1) + sum_{m>=1} x**m sum_j c[m, j] e^(i j w x),
+    # with e^(i t) - 1 = -2 sin(t/2)**2 + i sin(t): the change from f(0) is then accurate
+    # relative to its own size near x = 0 (a flat start stays flat, extrema stay in place).
+    theta = w * x[..., None] * (np.arange(f) - (f - 1) // 2)
+    half = np.sin(0.5 * theta)
+    em1 = -2.0 * half * half + 1j * np.sin(theta)
+    c0 = c[..., 0, :][..., None, :]
+    value = c0.sum(axis=-1) + (c0 * em1).sum(axis=-1)
+    if m > 1:
+        rest = (powers[..., 1:] @ c[..., 1:, :]) * (1.0 + em1)
+        value = value + rest.sum(axis=-1)
+    return np.asarray(value.real, dtype=np.float64)
+
+
+def at_one(c: Coeffs, w: float) -> NDArray[np.float64]:
+    """Values at ``x = 1``, shape ``(...)``; exact sums when ``w`` is a multiple of ``2 pi``."""
+    f = c.shape[-1]
+    if f == 1:
+        return np.asarray(c.sum(axis=(-2, -1)).real, dtype=np.float64)
+    turns = w / (2.0 * math.pi)
+    if turns == round(turns):
+        return np.asarray(c.sum(axis=(-2, -1)).real, dtype=np.float64)
+    phases = np.exp(1j * w * (np.arange(f) - (f - 1) // 2))
+    return np.asarray((c.sum(axis=-2) * phases).sum(axis=-1).real, dtype=np.float64)
+
+
+def reparametrise(c: Coeffs, w: float, x0: float, h: float) -> tuple[Coeffs, float]:
+    """Coefficients of ``g(y) = f(x0 + h y)`` and their base frequency ``h w``.
+
+    Parameters
+    ----------
+    c : ndarray, shape (M, F)
+        Coefficients of ``f`` with base frequency ``w``.
+    x0, h : float
+        Offset and length of the new unit interval in ``x``.
+    """
+    m, f = c.shape[-2:]
+    # (x0 + h y)**p = sum_q binom(p, q) x0**(p - q) h**q y**q
+    shift = np.zeros((m, m))
+    for p in range(m):
+        for q in range(p + 1):
+            shift[q, p] = math.comb(p, q) * x0 ** (p - q) * h**q
+    out = np.einsum("qp,...pf->...qf", shift, c)
+    if f > 1:
+        out = out * np.exp(1j * w * x0 * (np.arange(f) - (f - 1) // 2))
+    return out, h * w
+
+
+def abs_max(c: Coeffs, w: float) -> float:
+    """Exact ``max_{x in [0, 1]} abs(f(x))`` of a polynomial (``F = 1``) or of a pure
+    trigonometric sum (``M = 1``): endpoints and the real critical points.
+
+    The critical points are roots of ``f'``: of a polynomial, or, for a trigonometric
+    sum, of the polynomial ``z**J f'`` in ``z = exp(i w x)`` that lie on the unit circle.
+    """
+    m, f = c.shape[-2:]
+    candidates = [0.0, 1.0]
+    if f == 1:
+        poly = np.asarray(c[:, 0].real, dtype=np.float64)
+        if m > 2:
+            roots = np.polynomial.polynomial.polyroots(np.polynomial.polynomial.polyder(poly))
+            candidates.extend(
+                float(r.real) for r in roots if abs(r.imag) < 1e-9 and 0.0 < r.real < 1.0
+            )
+    elif m == 1 and w > 0.0:
+        half = (f - 1) // 2
+        # f'(x) = sum_j i j w c_j e^(i j w x); times z**half, coefficients in ascending z.
+        dcoef = 1j * w * (np.arange(f) - half) * c[0]
+        if np.any(dcoef):
+            roots = np.polynomial.polynomial.polyroots(np.trim_zeros(dcoef, "b"))
+            for z in np.atleast_1d(roots):
+                if abs(abs(z) - 1.0) < 1e-7:
+                    theta = float(np.angle(z)) % (2.0 * math.pi)
+                    turn = 0
+                    while theta + 2.0 * math.pi * turn <= w:
+                        x = (theta + 2.0 * math.pi * turn) / w
+                        if 0.0 < x < 1.0:
+                            candidates.append(x)
+                        turn += 1
+    else:
+        raise ValueError("abs_max needs a polynomial or a pure trigonometric sum")
+    return float(np.max(np.abs(evaluate(c, w, np.array(candidates)))))

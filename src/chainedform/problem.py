@@ -1,0 +1,209 @@
+"""The planning problem: a model, boundary states and the bounds, validated once.
+
+:func:`chainedform.plan` builds a :class:`Problem` from its arguments and hands it
+to the chosen planner, which trusts it. Planners that are called directly build
+it with :meth:`Problem.build`.
+
+Array convention: ``start`` and ``goal`` have shape ``(model.n_states,)`` for one
+problem and ``(N, model.n_states)`` for a batch (one of them may be a single
+state, broadcast against the other).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ._validation import FloatArray, positive_float
+from .model import SECOND_ORDER, ChainedForm
+
+__all__ = ["PROBLEM_OPTIONS", "Problem", "as_model", "input_bounds"]
+
+#: Keyword arguments of :func:`chainedform.plan` that belong to the problem, not the method.
+PROBLEM_OPTIONS = ("total_duration", "max_input", "max_abs_xi2")
+
+
+def as_model(model: ChainedForm | None) -> ChainedForm:
+    """``model``, or the paper's system for ``None``; ``TypeError`` for anything else."""
+    if model is None:
+        return SECOND_ORDER
+    if not isinstance(model, ChainedForm):
+        raise TypeError(
+            f"model must be a chainedform.ChainedForm (e.g. ChainedForm(order=1, length=4)) "
+            f"or None for the paper's system, got {type(model).__name__} {model!r}"
+        )
+    return model
+
+
+def input_bounds(value: Any, name: str = "max_input") -> tuple[float, float]:
+    """Validate input bounds: one positive number for both inputs, or a pair ``(U1, U2)``."""
+    if isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool):
+        u = positive_float(value, name)
+        return (u, u)
+    if isinstance(value, (str, bytes)) or not isinstance(value, (Sequence, np.ndarray)):
+        raise TypeError(
+            f"{name} must be a pair (U1, U2) of positive numbers, got {type(value).__name__} "
+            f"{value!r}"
+        )
+    if len(value) != 2:
+        raise ValueError(f"{name} must be a pair (U1, U2), got {len(value)} numbers: {value!r}")
+    out = []
+    for i, item in enumerate(value):
+        label = f"{name}[{i}] (U{i + 1})"
+        try:
+            out.append(positive_float(item, label))
+        except TypeError as exc:
+            raise ValueError(str(exc)) from None
+    return (out[0], out[1])
+
+
+def _readonly(arr: FloatArray) -> FloatArray:
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True, eq=False)
+class Problem:
+    """A validated planning problem.
+
+    Parameters
+    ----------
+    model : ChainedForm
+        The chained form.
+    start, goal : ndarray, shape (n_states,) or (N, n_states)
+        Boundary states (read-only arrays).
+    total_duration : float or None
+        Duration of the motion in s, where the caller fixed it.
+    max_input : (float, float) or None
+        Bounds ``(U1, U2)`` on ``abs(u1)``, ``abs(u2)``.
+    max_abs_xi2 : float or None
+        Bound on ``abs(xi2)`` along the motion.
+
+    Build it with :meth:`build`, which validates every field; the constructor
+    trusts its arguments.
+    """
+
+    model: ChainedForm
+    start: FloatArray
+    goal: FloatArray
+    total_duration: float | None = None
+    max_input: tuple[float, float] | None = None
+    max_abs_xi2: float | None = None
+
+    @classmethod
+    def build(
+        cls,
+        start: ArrayLike,
+        goal: ArrayLike,
+        *,
+        model: ChainedForm | None = None,
+        total_duration: Any = None,
+        max_input: Any = None,
+        max_abs_xi2: Any = None,
+    ) -> Problem:
+        """Validate and build a problem.
+
+        Parameters
+        ----------
+        start, goal : array_like, shape (..., n) or (..., n k)
+            ``n = model.length`` positions (a state at rest) or a full state
+            ``(xi1..xin, xi1'..xin', ...)``; shape ``(N, .)`` for a batch.
+        model : ChainedForm, optional
+            Default: the paper's second-order chain of length 3.
+        total_duration, max_input, max_abs_xi2
+            See the class docstring; ``max_input`` may be one number for both inputs.
+
+        Raises
+        ------
+        ValueError, TypeError
+            Naming the argument and what it needs.
+        """
+        m = as_model(model)
+        z0 = m.state(start, "start")
+        zf = m.state(goal, "goal")
+        for name, z in (("start", z0), ("goal", zf)):
+            if z.ndim > 2:
+                raise ValueError(
+                    f"{name} must be one state or a batch of shape (N, {m.n_states}), got "
+                    f"shape {z.shape}"
+                )
+        if z0.ndim == 2 or zf.ndim == 2:
+            a, b = np.atleast_2d(z0), np.atleast_2d(zf)
+            if a.shape[0] != b.shape[0] and 1 not in (a.shape[0], b.shape[0]):
+                raise ValueError(
+                    f"start and goal batches differ in size: {a.shape[0]} and {b.shape[0]}"
+                )
+            z0, zf = (np.array(v) for v in np.broadcast_arrays(a, b))
+        return cls(
+            model=m,
+            start=_readonly(z0),
+            goal=_readonly(zf),
+            total_duration=(
+                None if total_duration is None else positive_float(total_duration, "total_duration")
+            ),
+            max_input=None if max_input is None else input_bounds(max_input),
+            max_abs_xi2=None if max_abs_xi2 is None else positive_float(max_abs_xi2, "max_abs_xi2"),
+        )
+
+    # ------------------------------------------------------------------ shape
+    @property
+    def is_batch(self) -> bool:
+        """Whether this is a batch of problems (``start`` of shape ``(N, n_states)``)."""
+        return self.start.ndim == 2
+
+    def __len__(self) -> int:
+        return int(self.start.shape[0]) if self.is_batch else 1
+
+    @property
+    def start_positions(self) -> FloatArray:
+        """``xi1..xin`` of the start, shape ``(..., n)``."""
+        return self.start[..., : self.model.length]
+
+    @property
+    def goal_positions(self) -> FloatArray:
+        """``xi1..xin`` of the goal, shape ``(..., n)``."""
+        return self.goal[..., : self.model.length]
+
+    @property
+    def start_at_rest(self) -> bool:
+        """Whether every start has zero derivatives."""
+        return not np.any(self.start[..., self.model.length :])
+
+    @property
+    def goal_at_rest(self) -> bool:
+        """Whether every goal has zero derivatives."""
+        return not np.any(self.goal[..., self.model.length :])
+
+    @property
+    def is_trivial(self) -> bool:
+        """Whether the start already is the goal (one problem)."""
+        return not self.is_batch and bool(np.array_equal(self.start, self.goal))
+
+    @property
+    def scale(self) -> float:
+        """``max(1e-300, max abs)`` over start and goal positions: the problem's size."""
+        values = np.abs(np.concatenate([self.start_positions.ravel(), self.goal_positions.ravel()]))
+        return float(max(values.max(initial=0.0), 1e-300))
+
+    def given(self) -> dict[str, Any]:
+        """The bounds the caller gave, as metadata (only those not ``None``)."""
+        out: dict[str, Any] = {}
+        if self.total_duration is not None:
+            out["total_duration"] = self.total_duration
+        if self.max_input is not None:
+            out["max_input"] = list(self.max_input)
+        if self.max_abs_xi2 is not None:
+            out["max_abs_xi2"] = self.max_abs_xi2
+        return out
+
+    def __repr__(self) -> str:
+        extra = "".join(f", {k}={v!r}" for k, v in self.given().items())
+        if self.is_batch:
+            return f"Problem({self.model}, N={len(self)}{extra})"
+        return (
+            f"Problem({self.model}, start={self.start.tolist()}, goal={self.goal.tolist()}{extra})"
+        )
