@@ -39,9 +39,13 @@ def _methods() -> list[str]:
 
 
 def test_default_variants_cover_every_registered_method() -> None:
+    # The campaign plans the paper's system: every method that declares it takes part.
+    paper = [
+        m for m in cf.available_methods() if cf.SECOND_ORDER in cf.get_method(m).capabilities.models
+    ]
     labels = [v.label for v in default_variants()]
-    assert {v.method for v in default_variants()} == set(cf.available_methods())
-    for name in cf.available_methods():
+    assert {v.method for v in default_variants()} == set(paper)
+    for name in paper:
         assert name in labels
     assert len(set(labels)) == len(labels)
 

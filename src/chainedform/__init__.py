@@ -1,30 +1,49 @@
 """chainedform: exact motion planning for nonholonomic systems in chained form.
 
-The second-order chained form ``xi1'' = u1, xi2'' = u2, xi3'' = xi2 u1`` with
-state ``z = (xi1, xi2, xi3, xi1', xi2', xi3')``. Plans are data (a start state
-and contiguous segments) with exact closed-form trajectories; planners are
-selected by name through :func:`plan`; :func:`simulate` is the independent
-numerical check.
+Chained forms of any order ``k`` and length ``n`` (:class:`ChainedForm`):
+``xi1^(k) = u1``, ``xi2^(k) = u2``, ``xi_j^(k) = xi_{j-1} u1``. The default is the
+paper's second-order chain ``xi1'' = u1, xi2'' = u2, xi3'' = xi2 u1`` with state
+``z = (xi1, xi2, xi3, xi1', xi2', xi3')``; order 1 is the kinematic form of the
+unicycle (``n = 3``), the car (``n = 4``) and trailer systems. Plans are data (a
+start state and contiguous segments) with exact closed-form trajectories;
+planners are selected by name through :func:`plan`, which validates a
+:class:`Problem` once and checks the method's declared capabilities;
+:func:`simulate` is the independent numerical check.
 
-Array convention everywhere: states have shape ``(..., 6)``, inputs ``(..., 2)``,
-time series ``(n_times, 6)``; batches add a leading dimension ``N``.
+Array convention everywhere: states have shape ``(..., n_states)`` with
+``n_states = n k`` in derivative-major order ``(xi1..xin, xi1'..xin', ...)``
+(``(..., 6)`` for the paper's system), inputs ``(..., 2)``, time series
+``(n_times, n_states)``; batches add a leading dimension ``N``.
 """
 
 from importlib.metadata import PackageNotFoundError, version
 
 from .batch import BatchPlan
 from .errors import ChartError, InfeasibleError, NotAtRestError, PlanFormatError, SolverError
+from .fourier import FourierSegment
 from .harmonic import HarmonicSegment
 from .io import load_plan, plan_from_dict, plan_to_dict, save_plan, write_csv
 from .model import SECOND_ORDER, ChainedForm
 from .paper import compare_with_paper, paper_example
-from .planners import PlannerSpec, available_methods, get_method, plan, register_method
+from .planners import (
+    Capabilities,
+    ModelSet,
+    PlannerSpec,
+    available_methods,
+    get_method,
+    methods_supporting,
+    plan,
+    register_method,
+    register_planner,
+)
 from .plans import Plan
+from .problem import Problem
 from .plotting import plot_path, plot_time_series
 from .polynomial import PolynomialSegment
 from .profiles import (
     BangBang,
     MinimumEnergy,
+    PiecewiseProfile,
     Profile,
     Sinusoid,
     available_profiles,
@@ -37,7 +56,9 @@ from .simulate import SimulationResult, simulate
 from .vehicles import (
     PVTOL,
     Hovercraft,
+    KinematicCar,
     PPRArm,
+    Unicycle,
     VehicleTrajectory,
     plan_vehicle,
     simulate_vehicle,
@@ -53,24 +74,31 @@ __all__ = [
     "SECOND_ORDER",
     "BangBang",
     "BatchPlan",
+    "Capabilities",
     "ChainedForm",
     "ChartError",
+    "FourierSegment",
     "HarmonicSegment",
     "Hovercraft",
     "InfeasibleError",
+    "KinematicCar",
     "MinimumEnergy",
+    "ModelSet",
     "NotAtRestError",
     "PPRArm",
     "Phase",
+    "PiecewiseProfile",
     "Plan",
     "PlanFormatError",
     "PlannerSpec",
     "PolynomialSegment",
+    "Problem",
     "Profile",
     "Segment",
     "SimulationResult",
     "Sinusoid",
     "SolverError",
+    "Unicycle",
     "VehicleTrajectory",
     "__version__",
     "available_methods",
@@ -79,6 +107,7 @@ __all__ = [
     "get_method",
     "get_profile",
     "load_plan",
+    "methods_supporting",
     "min_duration",
     "paper_example",
     "plan",
@@ -88,6 +117,7 @@ __all__ = [
     "plot_path",
     "plot_time_series",
     "register_method",
+    "register_planner",
     "register_profile",
     "register_segment_kind",
     "save_plan",

@@ -6,9 +6,10 @@ displacements and durations. A step that has nothing to do in some problem has
 displacement 0 and duration 0 there; indexing (``batch[i]``) drops such steps,
 so ``batch[i]`` equals the scalar plan of problem ``i``.
 
-Array conventions: ``start`` has shape ``(N, 6)``; per-step arrays ``(N, P)``;
+Array conventions: ``start`` has shape ``(N, n_states)`` of the batch's
+``model`` (the paper's system by default, ``(N, 6)``); per-step arrays ``(N, P)``;
 evaluation at times ``t`` of shape ``(M,)`` (shared) or ``(N, M)`` returns
-``(N, M, 6)`` states or ``(N, M, 2)`` inputs. Times may run to the end of the
+``(N, M, n_states)`` states or ``(N, M, 2)`` inputs. Times may run to the end of the
 longest plan of the batch; after its own end a problem's inputs are zero and its
 state drifts with zero input (a problem that ends at rest stays put).
 """
@@ -23,6 +24,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ._validation import FloatArray, as_float_array
+from .model import SECOND_ORDER, ChainedForm
 from .plans import TIME_RTOL, Plan
 from .profiles import Profile
 from .segments import Phase, single_input_flow
@@ -38,7 +40,7 @@ class BatchPlan:
 
     Parameters
     ----------
-    start : ndarray, shape (N, 6) or (N, 3)
+    start : ndarray, shape (N, n_states) or (N, length)
         Start states, or start positions of problems that start at rest.
     moving : tuple of int, length P
         Moving input (1 or 2) of each step.
@@ -52,6 +54,8 @@ class BatchPlan:
         dropped (it lasts 0 s), as the scalar planners drop it.
     meta : dict, optional
         Metadata copied to every ``batch[i]``.
+    model : ChainedForm, optional
+        The chained form (default: the paper's system).
     """
 
     start: FloatArray
@@ -60,19 +64,23 @@ class BatchPlan:
     displacements: FloatArray
     durations: FloatArray
     meta: dict[str, Any] | None = None
+    model: ChainedForm = SECOND_ORDER
 
     def __post_init__(self) -> None:
         start = as_float_array(self.start, "start")
-        if start.ndim != 2 or start.shape[1] not in (3, 6):
-            raise ValueError(f"start must have shape (N, 6) or (N, 3), got {start.shape}")
-        if start.shape[1] == 3:
-            full = np.zeros((start.shape[0], 6))
-            full[:, :3] = start
-            start = full
-        object.__setattr__(self, "start", start)
+        m = self.model
+        if start.ndim != 2 or start.shape[1] not in (m.length, m.n_states):
+            raise ValueError(
+                f"start must have shape (N, {m.n_states}) or (N, {m.length}) for {m}, got "
+                f"{start.shape}"
+            )
+        object.__setattr__(self, "start", m.state(start, "start"))
         n_steps = len(self.moving)
         if len(self.profiles) != n_steps or any(m not in (1, 2) for m in self.moving):
             raise ValueError("moving and profiles must have one entry per step, inputs 1 or 2")
+        for prof in self.profiles:
+            if not prof.supports(self.model.order):
+                raise ValueError(f"profile {prof.name!r} does not support {self.model}")
         disp = as_float_array(self.displacements, "displacements")
         dur = as_float_array(self.durations, "durations")
         expected = (start.shape[0], n_steps)
@@ -116,8 +124,8 @@ class BatchPlan:
 
     @cached_property
     def boundary_states(self) -> FloatArray:
-        """Exact states at the step boundaries, shape ``(N, P + 1, 6)``."""
-        out = np.empty((len(self), self.n_steps + 1, 6))
+        """Exact states at the step boundaries, shape ``(N, P + 1, n_states)``."""
+        out = np.empty((len(self), self.n_steps + 1, self.model.n_states))
         out[:, 0] = self.start
         for k in range(self.n_steps):
             dur = self.step_durations[:, k]
@@ -128,13 +136,14 @@ class BatchPlan:
                 self.profiles[k],
                 out[:, k],
                 dur[:, None],
+                model=self.model,
             )[:, 0]
         return out
 
     @cached_property
     def final_state(self) -> FloatArray:
-        """Exact final states, shape ``(N, 6)``."""
-        out = np.empty((len(self), 6))
+        """Exact final states, shape ``(N, n_states)``."""
+        out = np.empty((len(self), self.model.n_states))
         # In chunks, so the flow's temporaries stay small for large batches.
         for lo in range(0, len(self), _CHUNK):
             rows = slice(lo, lo + _CHUNK)
@@ -144,7 +153,7 @@ class BatchPlan:
                 given = self.durations[k] if self.durations.ndim == 1 else self.durations[rows, k]
                 dur = np.where(disp != 0.0, given, 0.0)
                 flow = single_input_flow(
-                    self.moving[k], disp, dur, self.profiles[k], z, dur[:, None]
+                    self.moving[k], disp, dur, self.profiles[k], z, dur[:, None], model=self.model
                 )
                 z = flow[:, 0]
             out[rows] = z
@@ -166,7 +175,7 @@ class BatchPlan:
         return np.clip(t, 0.0, longest)
 
     def states(self, t: ArrayLike) -> FloatArray:
-        """Exact states at times ``t`` (shape ``(M,)`` or ``(N, M)``): ``(N, M, 6)``."""
+        """Exact states at times ``t`` (shape ``(M,)`` or ``(N, M)``): ``(N, M, n_states)``."""
         t = self._local_times(t)
         bp = self.breakpoints
         z_b = self.boundary_states
@@ -175,7 +184,7 @@ class BatchPlan:
         step = np.zeros(t.shape, dtype=np.intp)
         for k in range(1, self.n_steps):
             step += t >= bp[:, k : k + 1]
-        out = np.empty((*t.shape, 6))
+        out = np.empty((*t.shape, self.model.n_states))
         for k in range(self.n_steps):
             mask = step == k
             if not np.any(mask):
@@ -189,10 +198,16 @@ class BatchPlan:
                 self.profiles[k],
                 z_b[rows, k],
                 tau[:, None],
+                model=self.model,
             )[:, 0]
         # After its own end a problem drifts with zero input (at rest it stays put).
-        after = np.maximum(t - bp[:, -1:], 0.0)
-        out[..., :3] += out[..., 3:] * after[..., None]
+        after = np.maximum(t - bp[:, -1:], 0.0)[..., None]
+        n, order = self.model.length, self.model.order
+        for d in range(order - 1):
+            gain = np.ones_like(after)
+            for e in range(d + 1, order):
+                gain = gain * after / (e - d)
+                out[..., d * n : (d + 1) * n] += out[..., e * n : (e + 1) * n] * gain
         return out
 
     def inputs(self, t: ArrayLike) -> FloatArray:
@@ -212,8 +227,11 @@ class BatchPlan:
             rows = np.nonzero(mask)[0]
             dur = self.step_durations[rows, k]
             s = (t[mask] - bp[rows, k]) / dur
+            order = self.model.order
             out[mask, self.moving[k] - 1] = (
-                self.displacements[rows, k] / dur**2 * self.profiles[k].acceleration(s)
+                self.displacements[rows, k]
+                / dur**order
+                * self.profiles[k].derivative(s, order, order=order)
             )
         return out
 
@@ -223,7 +241,8 @@ class BatchPlan:
         for k in range(self.n_steps):
             dur = self.step_durations[:, k]
             safe = np.where(dur > 0.0, dur, 1.0)
-            total += self.profiles[k].energy_coefficient * self.displacements[:, k] ** 2 / safe**3
+            coef = self.profiles[k].energy_coefficient_at(self.model.order)
+            total += coef * self.displacements[:, k] ** 2 / safe ** (2 * self.model.order - 1)
         return total
 
     def peak_inputs(self) -> FloatArray:
@@ -232,7 +251,8 @@ class BatchPlan:
         for k in range(self.n_steps):
             dur = self.step_durations[:, k]
             safe = np.where(dur > 0.0, dur, 1.0)
-            value = self.profiles[k].peak_coefficient * np.abs(self.displacements[:, k]) / safe**2
+            coef = self.profiles[k].peak_coefficient_at(self.model.order)
+            value = coef * np.abs(self.displacements[:, k]) / safe**self.model.order
             col = self.moving[k] - 1
             peak[:, col] = np.maximum(peak[:, col], value)
         return peak
@@ -249,11 +269,12 @@ class BatchPlan:
         for k in range(self.n_steps):
             dur = float(self.step_durations[i, k])
             if dur > 0.0:
-                segments.append(
-                    Phase(self.moving[k], t, dur, float(self.displacements[i, k]), self.profiles[k])
-                )
+                disp = float(self.displacements[i, k])
+                prof = self.profiles[k]
+                segments.append(Phase(self.moving[k], t, dur, disp, prof, self.model.order))
                 t += dur
-        return Plan(self.start[i], tuple(segments), meta=self.meta)
+        meta = None if self.meta is None else dict(self.meta)
+        return Plan(self.start[i], tuple(segments), meta=meta, model=self.model)
 
     def __iter__(self):  # type: ignore[no-untyped-def]
         return (self[i] for i in range(len(self)))

@@ -61,12 +61,7 @@ class SimulationResult:
 
 def _internal_discontinuities(plan: Plan) -> list[float]:
     """Times inside segments where an input jumps (e.g. the middle of a bang-bang phase)."""
-    out: list[float] = []
-    for seg in plan.segments:
-        local = getattr(seg, "input_discontinuities", None)
-        if callable(local):
-            out.extend(seg.start + float(tau) for tau in local())
-    return out
+    return [seg.start + float(tau) for seg in plan.segments for tau in seg.input_discontinuities()]
 
 
 def simulate(
@@ -76,7 +71,7 @@ def simulate(
     *,
     t_span: tuple[float, float] | None = None,
     breakpoints: Sequence[float] | None = None,
-    model: ChainedForm = SECOND_ORDER,
+    model: ChainedForm | None = None,
     solver: str = "DOP853",
     rtol: float = 1e-11,
     atol: float = 1e-12,
@@ -97,8 +92,10 @@ def simulate(
         Integration interval for an input function (defaults to the plan's).
     breakpoints : sequence of float, optional
         Times where an input function jumps; the integration restarts there.
-    model : ChainedForm
-        The model to integrate (default: the second-order chained form).
+    model : ChainedForm, optional
+        The model to integrate: by default a plan's own ``plan.model``, and the
+        paper's second-order chain for an input function. A plan must be
+        simulated on its own model.
     solver : str
         A ``solve_ivp`` method; the default ``"DOP853"`` suits these smooth pieces.
     rtol, atol : float
@@ -137,6 +134,12 @@ def simulate(
         default_eval = np.linspace(lo, hi, 501)
     else:
         raise TypeError(f"source must be a Plan or a callable u(t), got {type(source).__name__}")
+    if plan is not None:
+        if model is not None and model != plan.model:
+            raise ValueError(f"the plan drives {plan.model}; it cannot be simulated on {model}")
+        model = plan.model
+    elif model is None:
+        model = SECOND_ORDER
     lo, hi = float(lo), float(hi)
     if not hi > lo:
         raise ValueError(f"t_span must have t1 > t0, got ({lo}, {hi})")

@@ -25,6 +25,7 @@ import ast
 from dataclasses import dataclass, field
 from typing import Any
 
+from ..model import SECOND_ORDER
 from ..planners import available_methods, get_method, plan
 from ._problems import Problem
 
@@ -153,9 +154,12 @@ def variant_options(variant: MethodVariant, problem: Problem) -> dict[str, Any]:
 
 
 def default_variants() -> list[MethodVariant]:
-    """Every registered method with its defaults, plus the applicable :data:`EXTRA_VARIANTS`."""
+    """Every registered method that plans for the paper's system (the campaign's model),
+    with its defaults, plus the applicable :data:`EXTRA_VARIANTS`."""
     out = []
     for name in available_methods():
+        if SECOND_ORDER not in get_method(name).capabilities.models:
+            continue
         out.append(MethodVariant(name))
         for text in EXTRA_VARIANTS.get(name, ()):
             try:

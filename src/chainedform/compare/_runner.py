@@ -108,36 +108,6 @@ def _reason(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {text}"[:300]
 
 
-def _simulated_end_state(result: Plan) -> np.ndarray:
-    """End state of the independent simulator under the plan's input law.
-
-    The input law is looked up segment by segment (a scalar fast path; the
-    simulator never sees the closed-form flow) and the integration restarts at
-    every breakpoint and every jump inside a segment.
-    """
-    segments = result.segments
-    starts = np.array([seg.start for seg in segments])
-    cuts = [float(b) for b in result.breakpoints]
-    for seg in segments:
-        local = getattr(seg, "input_discontinuities", None)
-        if callable(local):
-            cuts.extend(seg.start + float(tau) for tau in local())
-
-    def inputs(t: float) -> np.ndarray:
-        k = min(max(int(np.searchsorted(starts, t, side="right")) - 1, 0), len(segments) - 1)
-        seg = segments[k]
-        return np.asarray(seg.inputs(np.array(t - seg.start)), dtype=np.float64)
-
-    sim = simulate(
-        inputs,
-        result.start,
-        np.array([result.t0, result.t_end]),
-        t_span=(result.t0, result.t_end),
-        breakpoints=cuts,
-    )
-    return np.asarray(sim.final_state, dtype=np.float64)
-
-
 def _run_one(
     problem: Problem, variant: MethodVariant, end_tolerance: float, repeats: int
 ) -> RunRecord:
@@ -176,7 +146,8 @@ def _run_one(
         values["sim_end_error"] = values["end_error"]
     else:
         try:
-            z_end = _simulated_end_state(result)
+            sim = simulate(result, t_eval=np.array([result.t0, result.t_end]))
+            z_end = sim.final_state
         except Exception as exc:
             reason = f"simulation failed: {_reason(exc)}"
             return _record(problem, label, "failure", reason, **values)

@@ -5,8 +5,31 @@ Importing this package registers the built-in methods.
 
 from . import holonomy as _holonomy  # noqa: F401  (registers the method)
 from . import min_energy as _min_energy  # noqa: F401  (registers the method)
+from . import murray_sastry as _murray_sastry  # noqa: F401  (registers the method)
 from . import ocp as _ocp  # noqa: F401  (registers the method; CasADi is lazy)
 from . import state_switching as _state_switching  # noqa: F401  (registers the method)
-from ._registry import PlannerSpec, available_methods, get_method, plan, register_method
+from ._capabilities import ANY_MODEL, NO_MODEL, PAPER_MODEL, Capabilities, ModelSet
+from ._registry import (
+    PlannerSpec,
+    available_methods,
+    get_method,
+    methods_supporting,
+    plan,
+    register_method,
+    register_planner,
+)
 
-__all__ = ["PlannerSpec", "available_methods", "get_method", "plan", "register_method"]
+__all__ = [
+    "ANY_MODEL",
+    "NO_MODEL",
+    "PAPER_MODEL",
+    "Capabilities",
+    "ModelSet",
+    "PlannerSpec",
+    "available_methods",
+    "get_method",
+    "methods_supporting",
+    "plan",
+    "register_method",
+    "register_planner",
+]

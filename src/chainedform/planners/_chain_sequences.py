@@ -1,0 +1,563 @@
+"""State-switching sequences for chained forms longer than three coordinates.
+
+A sequence is a tuple of steps ``(moving_input, displacement)``: step ``(2, e)``
+is a rest-to-rest ``u2`` phase that moves ``xi2`` by ``e`` (``u1 = 0``), step
+``(1, d)`` a rest-to-rest ``u1`` phase that moves ``xi1`` by ``d`` (``u2 = 0``,
+so ``xi2`` is held at its current value, the *level* of the phase). A phase of
+duration ``T`` moving a channel by ``D`` uses the input ``D p^(k)(tau / T) / T**k``
+along a rest-to-rest profile ``p`` of the chain's order ``k``.
+
+Order 1, any length ``n`` (:func:`first_order_sequence`). Along a ``u1`` phase
+``d xi_j = xi_{j-1} d xi1``, so with ``r = xi1_goal - xi1`` (the distance still
+to go) every plan built of such phases ends at
+
+    xi_j = sum_{m=0}^{j-3} xi_{j-m}(0) D1**m / m!
+           + (1 / (j-2)!) sum_phases c (r_from**(j-2) - r_to**(j-2)),
+
+``D1 = xi1_goal - xi1(0)``, whatever the time profile. Matching the goal is a
+moment problem in the levels ``c`` and the points ``r``. Stage ``q``
+(``q = 1..n-2``) runs ``q`` phases of equal step ``h`` at levels
+``delta (-1)**(q+i-1) C(q-1, i-1)``, ``i = 1..q``: the ``q``-th finite
+difference of ``r**p``, which is zero for ``p < q`` and ``q! h**q`` for
+``p = q``. So stage ``q`` leaves the end values of ``xi3..xi_{q+1}`` alone and
+moves that of ``xi_{q+2}`` by ``delta h**q``: ``h = (G_q / delta)**(1/q)`` in
+closed form, ``G_q`` being what ``xi_{q+2}`` still lacks, for any level scale
+(the sign of ``delta`` makes the root real). A last phase at level 0 takes
+``xi1`` to its goal (phases at level 0 do not enter the sums).
+
+Orders 2 and 3, length 4 (:func:`four_coordinate_sequence`). A ``u1`` phase at
+level ``c`` moving ``xi1`` by ``d`` from rest moves ``xi3`` by ``c d`` and leaves
+``xi4`` with the velocity ``-K c d**2 / T`` (``K`` =
+:func:`velocity_residue_coefficient`; every other derivative comes back to
+rest). Two ``u1`` phases at levels ``c, -c`` with displacements ``d, -d``
+cancel it and move ``xi3`` by ``2 c d``, ``xi4`` by ``-(1 + K (1 + rho)) c d**2``;
+two at levels ``-c, c`` with displacements ``h, h`` cancel it and move ``xi1``
+by ``2 h``, ``xi4`` by ``2 xi3 h + (K (1 + rho) - 1) c h**2`` (``rho`` = duration
+of the ``u2`` phase in between over that of a ``u1`` phase; ``K > 1`` for every
+rest-to-rest profile, so the coefficient is positive). A phase at level 0 moves
+``xi4`` by ``xi3 d`` and leaves no velocity. The end map does not depend on
+the time scale as long as every ``u1`` phase lasts ``T`` and every ``u2``
+phase ``rho T``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .._validation import FloatArray, as_float_array, finite_float, positive_float
+
+__all__ = [
+    "PROFILES",
+    "Step",
+    "chain_sequence",
+    "first_order_sequence",
+    "first_order_sequence_fewest_phases",
+    "four_coordinate_sequence",
+    "position_shift_coefficient",
+    "sequence_end_state",
+    "u1_levels",
+    "velocity_residue_coefficient",
+]
+
+Step = tuple[int, float]
+"""``(moving_input, displacement)``: input 1 or 2 and the displacement of xi1 or xi2."""
+
+PROFILES = ("sinusoid", "min_energy", "bang_bang")
+"""Profile names accepted by these functions."""
+
+#: ``A = integral_0^1 p'(s)**2 ds`` of each profile at each order it supports.
+_KINETIC = {
+    (1, "sinusoid"): 1.5,
+    (1, "min_energy"): 1.0,
+    (1, "bang_bang"): 1.0,
+    (2, "sinusoid"): 1.5,
+    (2, "min_energy"): 1.2,
+    (2, "bang_bang"): 4.0 / 3.0,
+    (3, "sinusoid"): 1.5,
+    (3, "min_energy"): 10.0 / 7.0,
+    (3, "bang_bang"): 23.0 / 15.0,
+}
+
+#: Below this fraction of its size a remaining moment counts as zero (rounding only).
+_NEGLIGIBLE = 1e-13
+
+
+def _check_profile(order: int, profile: str) -> None:
+    if profile not in PROFILES:
+        raise ValueError(f"unknown profile {profile!r}; available: {', '.join(PROFILES)}")
+    if order > 3 and profile != "min_energy":
+        raise ValueError(f"profile {profile!r} supports orders 1 to 3, got order {order}")
+
+
+def velocity_residue_coefficient(order: int, profile: str) -> float:
+    """Coefficient ``K`` of the ``xi4`` velocity left by a ``u1`` phase at ``xi2 = c``.
+
+    From rest, a ``u1`` phase of duration ``T`` moving ``xi1`` by ``D`` at the
+    level ``c`` ends with ``xi4' = -K c D**2 / T`` and every higher derivative
+    of ``xi4`` at zero. ``K = A`` at order 2 and ``3 A / 2`` at order 3, with
+    ``A = integral_0^1 p'(s)**2 ds`` (``> 1`` for every rest-to-rest profile).
+
+    Parameters
+    ----------
+    order : int
+        Order ``k``, 2 or 3 (order 1 has no velocities; from order 4 on the
+        residue also has higher derivatives, see :func:`four_coordinate_sequence`).
+    profile : str
+        One of :data:`PROFILES`.
+
+    Returns
+    -------
+    float
+        Sinusoid ``3/2`` (k = 2), ``9/4`` (k = 3); min_energy ``6/5``, ``15/7``;
+        bang_bang ``4/3``, ``23/10``.
+    """
+    if order not in (2, 3):
+        raise ValueError(f"the velocity residue is defined for orders 2 and 3, got {order!r}")
+    _check_profile(order, profile)
+    a = _KINETIC[(order, profile)]
+    return a if order == 2 else 1.5 * a
+
+
+def position_shift_coefficient(order: int, profile: str) -> float:
+    """Coefficient ``Q`` of the ``xi4`` shift of a ``u1`` phase at ``xi2 = c``, from rest.
+
+    The phase moves ``xi4`` by ``xi3(0) D + Q c D**2`` (plus ``xi4'(0) T``), with
+    ``Q = integral_0^1 (1 - s)**(k-1) / (k-1)! p(s) p^(k)(s) ds``: ``1/2`` at
+    order 1, ``(1 - A)/2`` at order 2 and ``1/2 - 3 A / 4`` at order 3 (symmetric
+    profiles, ``A`` as in :func:`velocity_residue_coefficient`).
+
+    Parameters
+    ----------
+    order : int
+        1, 2 or 3.
+    profile : str
+        One of :data:`PROFILES`.
+
+    Returns
+    -------
+    float
+    """
+    if order not in (1, 2, 3):
+        raise ValueError(f"the position shift is tabulated for orders 1 to 3, got {order!r}")
+    _check_profile(order, profile)
+    a = _KINETIC[(order, profile)]
+    return (0.5, 0.5 * (1.0 - a), 0.5 - 0.75 * a)[order - 1]
+
+
+def _positions(value: ArrayLike, name: str, length: int) -> FloatArray:
+    arr = as_float_array(value, name)
+    if arr.shape != (length,):
+        raise ValueError(f"{name} must have shape ({length},), got {arr.shape}")
+    return arr
+
+
+def _level(level: float) -> float:
+    return positive_float(level, "level")
+
+
+def _close_u2(steps: list[Step], xi2: float, target: float) -> float:
+    move = target - xi2
+    if move != 0.0:
+        if steps and steps[-1][0] == 2:
+            merged = steps[-1][1] + move
+            steps.pop()
+            if merged != 0.0:
+                steps.append((2, merged))
+        else:
+            steps.append((2, move))
+    return target
+
+
+def _moment_targets(start: FloatArray, goal: FloatArray) -> tuple[FloatArray, FloatArray]:
+    n = start.size
+    d1 = goal[0] - start[0]
+    target = np.zeros(n - 1)
+    size = np.zeros(n - 1)
+    for p in range(1, n - 1):
+        terms = [goal[p + 1]]
+        terms += [-start[p + 1 - m] * d1**m / math.factorial(m) for m in range(p)]
+        target[p] = math.factorial(p) * math.fsum(terms)
+        size[p] = math.factorial(p) * sum(abs(t) for t in terms)
+    return target, size
+
+
+def first_order_sequence(start: ArrayLike, goal: ArrayLike, level: float = 1.0) -> tuple[Step, ...]:
+    """Steps from ``start`` to ``goal`` by finite-difference level stencils.
+
+    For the chained form of order 1 and any length ``n >= 3`` (at order 1 every
+    state is at rest); for length 3 the steps also serve every order, since a
+    ``u1`` phase at ``xi2 = c`` moves ``xi3`` by ``c`` times its displacement
+    and leaves all derivatives at rest. Stage ``q = 1..n-2`` sets ``xi_{q+2}``
+    with ``q`` ``u1`` phases of one step length, at levels ``delta`` times
+    ``(-1)**(q+i-1) C(q-1, i-1)``; a last ``u1`` phase at level 0 brings ``xi1``
+    to its goal, then ``xi2`` goes to its goal. Length 3 gives the paper's
+    five-step maneuver. With ``S = (n-2)(n-1)/2``: at most ``S + 1`` ``u1``
+    phases and ``S + 2`` ``u2`` phases.
+
+    Parameters
+    ----------
+    start, goal : array_like, shape (n,)
+        Positions ``xi1..xin``.
+    level : float, default 1.0
+        Bound ``c > 0`` on ``abs(xi2)`` during every ``u1`` phase (the switching
+        value); stage ``q`` uses ``abs(delta) = c / C(q-1, (q-1)//2)``. The
+        ``xi1`` displacements scale as ``c**(-1/q)``.
+
+    Returns
+    -------
+    tuple of (int, float)
+        The steps ``(moving_input, displacement)``; zero steps are left out.
+        The end positions do not depend on the profiles or the durations.
+    """
+    x0 = as_float_array(start, "start")
+    if x0.ndim != 1 or x0.size < 3:
+        raise ValueError(f"start must have shape (n,) with n >= 3, got {x0.shape}")
+    n = x0.size
+    xf = _positions(goal, "goal", n)
+    c = _level(level)
+    target, size = _moment_targets(x0, xf)
+    steps: list[Step] = []
+    xi2 = float(x0[1])
+    r = float(xf[0] - x0[0])
+    for q in range(1, n - 1):
+        need = float(target[q])
+        if abs(need) <= _NEGLIGIBLE * size[q]:
+            continue
+        toward = -1.0 if r > 0.0 else 1.0
+        delta = math.copysign(c / math.comb(q - 1, (q - 1) // 2), need * toward**q)
+        h = toward * (abs(need) / (abs(delta) * math.factorial(q))) ** (1.0 / q)
+        for i in range(1, q + 1):
+            lev = delta * (-1) ** (q + i - 1) * math.comb(q - 1, i - 1)
+            r_next = r + h
+            powers = np.arange(n - 1)
+            contribution = lev * (r**powers - r_next**powers)
+            target[q + 1 :] -= contribution[q + 1 :]
+            size[q + 1 :] += np.abs(contribution[q + 1 :])
+            xi2 = _close_u2(steps, xi2, lev)
+            steps.append((1, -h))
+            r = r_next
+    if r != 0.0:
+        xi2 = _close_u2(steps, xi2, 0.0)
+        steps.append((1, r))
+    _close_u2(steps, xi2, float(xf[1]))
+    return tuple(steps)
+
+
+def first_order_sequence_fewest_phases(
+    start: ArrayLike, goal: ArrayLike, spacing: float
+) -> tuple[Step, ...]:
+    """Steps with ``n - 1`` ``u1`` phases whose levels solve a Vandermonde system.
+
+    Order 1, length ``n >= 3``. The ``u1`` phases end at the points
+    ``r_i = spacing (n-1-i)/(n-2)`` (``i = 1..n-2``) and then ``r = 0``, with
+    ``r = xi1_goal - xi1``; the first runs at ``xi2(0)``, the others at levels
+    found from the moment equations, linear in the level jumps with the
+    matrix ``r_i**p`` (``p = 1..n-2``), nonsingular because the ``r_i`` are
+    distinct and non-zero. ``2 n - 2`` phases at most, but the levels are
+    whatever the problem needs (they grow like ``spacing**(-(n-2))``).
+
+    Parameters
+    ----------
+    start, goal : array_like, shape (n,)
+        Positions ``xi1..xin``.
+    spacing : float
+        Non-zero ``xi1`` distance before the goal at which the second phase
+        starts (same unit as ``xi1``).
+
+    Returns
+    -------
+    tuple of (int, float)
+        The steps ``(moving_input, displacement)``; zero steps are left out.
+    """
+    x0 = as_float_array(start, "start")
+    if x0.ndim != 1 or x0.size < 3:
+        raise ValueError(f"start must have shape (n,) with n >= 3, got {x0.shape}")
+    n = x0.size
+    xf = _positions(goal, "goal", n)
+    rho = finite_float(spacing, "spacing")
+    if rho == 0.0:
+        raise ValueError("spacing must be non-zero")
+    target, _ = _moment_targets(x0, xf)
+    r0 = float(xf[0] - x0[0])
+    points = rho * np.arange(n - 2, 0, -1) / (n - 2)
+    powers = np.arange(1, n - 1)
+    rhs = target[1:] - x0[1] * r0**powers
+    jumps = np.linalg.solve(points[None, :] ** powers[:, None], rhs)
+    levels = x0[1] + np.cumsum(jumps)
+    steps: list[Step] = []
+    xi2 = float(x0[1])
+    ends = np.append(points, 0.0)
+    r = r0
+    for lev, r_next in zip(np.concatenate(([x0[1]], levels)), ends, strict=True):
+        xi2 = _close_u2(steps, xi2, float(lev))
+        if r_next != r:
+            steps.append((1, float(r - r_next)))
+        r = float(r_next)
+    _close_u2(steps, xi2, float(xf[1]))
+    return tuple(steps)
+
+
+def _four_steps(
+    x0: FloatArray, xf: FloatArray, b: float, c: float, pair_gain: float, adjust_gain: float
+) -> list[Step]:
+    g1 = float(xf[0] - x0[0])
+    g3 = float(xf[2] - x0[2])
+    remaining = float(xf[3] - x0[3] - xf[2] * g1)
+    size = abs(xf[3]) + abs(x0[3]) + abs(xf[2] * g1)
+    steps: list[Step] = []
+    xi2 = float(x0[1])
+    if g3 != 0.0:
+        d = g3 / (2.0 * b)
+        xi2 = _close_u2(steps, xi2, b)
+        steps.append((1, d))
+        xi2 = _close_u2(steps, xi2, -b)
+        steps.append((1, -d))
+        remaining += pair_gain * g3 * g3 / (4.0 * b)
+        size += pair_gain * g3 * g3 / (4.0 * abs(b))
+    h = 0.0
+    if abs(remaining) > _NEGLIGIBLE * size:
+        s = math.copysign(c, remaining)
+        h = math.copysign(math.sqrt(abs(remaining) / (c * adjust_gain)), g1 if g1 else 1.0)
+        xi2 = _close_u2(steps, xi2, -s)
+        steps.append((1, h))
+        xi2 = _close_u2(steps, xi2, s)
+        steps.append((1, h))
+    last = g1 - 2.0 * h
+    if last != 0.0:
+        xi2 = _close_u2(steps, xi2, 0.0)
+        steps.append((1, last))
+    _close_u2(steps, xi2, float(xf[1]))
+    return steps
+
+
+def _travel(steps: Sequence[Step]) -> float:
+    return sum(abs(d) for inp, d in steps if inp == 1)
+
+
+def four_coordinate_sequence(
+    order: int,
+    start: ArrayLike,
+    goal: ArrayLike,
+    level: float = 1.0,
+    profile: str = "sinusoid",
+    *,
+    duration_ratio: float = 1.0,
+) -> tuple[Step, ...]:
+    """Rest-to-rest steps for the chain of length 4 at order 2 or 3.
+
+    With ``K`` = :func:`velocity_residue_coefficient`, ``rho`` the duration
+    ratio, ``G1 = xi1_f - xi1_0``, ``G3 = xi3_f - xi3_0`` and
+    ``X = xi4_f - xi4_0 - xi3_f G1``:
+
+    1. a cancelling pair (levels ``b, -b``, displacements ``d, -d``,
+       ``d = G3 / (2 b)``) sets ``xi3`` and moves ``xi4`` by
+       ``-(1 + K (1 + rho)) G3**2 / (4 b)``, with ``b = -c sign(X)``;
+    2. if ``xi4`` still misses by ``R``, a pair at levels ``-s, s``
+       (``s = c sign(R)``) with displacements ``h, h``,
+       ``h**2 = abs(R) / (c (K (1 + rho) - 1))``, ``h`` of the sign of ``G1``;
+    3. a phase at level 0 takes ``xi1`` to its goal, then ``xi2`` goes to its goal.
+
+    When ``b* = -(1 + K (1 + rho)) G3**2 / (4 X)`` is within ``c``, the pair at
+    ``b*`` alone fixes ``xi4`` (no step 2); of the two sequences the one with the
+    shorter ``xi1`` travel is returned. At most 5 ``u1`` and 6 ``u2`` phases;
+    always solvable for ``c > 0``.
+
+    Parameters
+    ----------
+    order : int
+        2 or 3.
+    start, goal : array_like, shape (4,)
+        Rest positions ``xi1..xi4``.
+    level : float, default 1.0
+        Bound ``c > 0`` on ``abs(xi2)`` during every ``u1`` phase.
+    profile : str, default "sinusoid"
+        Profile of every phase, one of :data:`PROFILES`.
+    duration_ratio : float, default 1.0
+        ``rho``: every ``u1`` phase must last the same ``T`` and every ``u2``
+        phase ``rho T``; then the end state does not depend on ``T``.
+
+    Returns
+    -------
+    tuple of (int, float)
+        The steps ``(moving_input, displacement)``; zero steps are left out.
+    """
+    if order not in (2, 3):
+        raise ValueError(
+            f"four_coordinate_sequence needs order 2 or 3, got {order!r}; from order 4 on "
+            "a u1 phase also leaves higher derivatives of xi4 that a two-phase pair cannot cancel"
+        )
+    x0 = _positions(start, "start", 4)
+    xf = _positions(goal, "goal", 4)
+    c = _level(level)
+    rho = finite_float(duration_ratio, "duration_ratio")
+    if rho < 0.0:
+        raise ValueError(f"duration_ratio must be >= 0, got {rho!r}")
+    k_res = velocity_residue_coefficient(order, profile)
+    pair_gain = 1.0 + k_res * (1.0 + rho)
+    adjust_gain = k_res * (1.0 + rho) - 1.0
+    g3 = float(xf[2] - x0[2])
+    x_need = float(xf[3] - x0[3] - xf[2] * (xf[0] - x0[0]))
+    steps = _four_steps(x0, xf, math.copysign(c, -x_need), c, pair_gain, adjust_gain)
+    b_star = -pair_gain * g3 * g3 / (4.0 * x_need) if x_need != 0.0 else math.inf
+    if 0.0 < abs(b_star) <= c:
+        alone = _four_steps(x0, xf, b_star, c, pair_gain, adjust_gain)
+        if _travel(alone) < _travel(steps):
+            steps = alone
+    return tuple(steps)
+
+
+def chain_sequence(
+    order: int,
+    length: int,
+    start: ArrayLike,
+    goal: ArrayLike,
+    level: float = 1.0,
+    profile: str = "sinusoid",
+    *,
+    duration_ratio: float = 1.0,
+) -> tuple[Step, ...]:
+    """State-switching steps from rest at ``start`` to rest at ``goal``.
+
+    Supported: order 1 with any length (:func:`first_order_sequence`), length 3
+    with any order (the same construction), and length 4 with order 2 or 3
+    (:func:`four_coordinate_sequence`).
+
+    Parameters
+    ----------
+    order, length : int
+        Order ``k >= 1`` and length ``n >= 3`` of the chained form.
+    start, goal : array_like, shape (length,)
+        Rest positions ``xi1..xin``.
+    level : float, default 1.0
+        Bound ``c > 0`` on ``abs(xi2)`` during every ``u1`` phase.
+    profile : str, default "sinusoid"
+        Profile of every phase (the order-1 and length-3 sequences do not depend on it).
+    duration_ratio : float, default 1.0
+        Length 4, order 2 or 3 only: duration of every ``u2`` phase over that of
+        every ``u1`` phase, all ``u1`` phases lasting the same.
+
+    Returns
+    -------
+    tuple of (int, float)
+        The steps ``(moving_input, displacement)``.
+
+    Raises
+    ------
+    ValueError
+        For an unsupported ``(order, length)``, a bad profile or bad arguments.
+    """
+    if type(order) is not int or order < 1 or type(length) is not int or length < 3:
+        raise ValueError(f"need integers order >= 1 and length >= 3, got {order!r}, {length!r}")
+    _check_profile(order, profile)
+    if order == 1 or length == 3:
+        return first_order_sequence(
+            _positions(start, "start", length), _positions(goal, "goal", length), level
+        )
+    if length == 4 and order in (2, 3):
+        return four_coordinate_sequence(
+            order, start, goal, level, profile, duration_ratio=duration_ratio
+        )
+    raise ValueError(
+        f"no state-switching sequence for order {order} and length {length}: supported are "
+        "order 1 (any length), length 3 (any order) and length 4 with order 2 or 3"
+    )
+
+
+def u1_levels(start: ArrayLike, steps: Sequence[Step]) -> FloatArray:
+    """Level ``xi2`` of each ``u1`` phase of ``steps``.
+
+    Parameters
+    ----------
+    start : array_like, shape (n,)
+        Start positions (only ``xi2`` is used).
+    steps : sequence of (int, float)
+
+    Returns
+    -------
+    ndarray, shape (number of u1 steps,)
+    """
+    xi2 = float(as_float_array(start, "start")[1])
+    out: list[float] = []
+    for inp, disp in steps:
+        if inp == 2:
+            xi2 += disp
+        else:
+            out.append(xi2)
+    return np.array(out)
+
+
+def sequence_end_state(
+    order: int,
+    length: int,
+    start: ArrayLike,
+    steps: Sequence[Step],
+    profile: str = "sinusoid",
+    *,
+    duration: float = 1.0,
+    duration_ratio: float = 1.0,
+) -> FloatArray:
+    """Exact end state of ``steps`` from rest at ``start`` (any steps, not only planned ones).
+
+    Order 1 (any length): a ``u1`` phase maps ``(xi2..xin)`` to
+    ``exp(D N)(xi2..xin)``, ``N`` the shift ``xi_j <- xi_{j-1}``, i.e.
+    ``xi_j += sum_{m=1}^{j-2} xi_{j-m} D**m / m!``. Length 3 (any order):
+    ``xi3 += xi2 D``. Length 4, order 2 or 3: with ``w = xi4' T``,
+    ``xi4 += xi3 D + Q c D**2 + w``, then ``xi3 += c D`` and ``w -= K c D**2``
+    (``Q``, ``K`` from :func:`position_shift_coefficient` and
+    :func:`velocity_residue_coefficient`); a ``u2`` phase adds ``rho w`` to ``xi4``.
+
+    Parameters
+    ----------
+    order, length : int
+        As in :func:`chain_sequence`.
+    start : array_like, shape (length,)
+        Rest positions.
+    steps : sequence of (int, float)
+    profile : str, default "sinusoid"
+    duration : float, default 1.0
+        ``T`` of every ``u1`` phase in s (only the returned velocity depends on it).
+    duration_ratio : float, default 1.0
+        Duration of every ``u2`` phase over ``T``.
+
+    Returns
+    -------
+    ndarray, shape (order * length,)
+        The state in the model's derivative-major layout.
+    """
+    _check_profile(order, profile)
+    x = _positions(start, "start", length).copy()
+    t = positive_float(duration, "duration")
+    rho = finite_float(duration_ratio, "duration_ratio")
+    four = length == 4 and order in (2, 3)
+    if not (order == 1 or length == 3 or four):
+        raise ValueError(f"no closed form for order {order} and length {length}")
+    k_res = velocity_residue_coefficient(order, profile) if four else 0.0
+    q_pos = position_shift_coefficient(order, profile) if four else 0.0
+    w = 0.0
+    for inp, disp in steps:
+        if inp == 2:
+            x[1] += disp
+            if four:
+                x[3] += rho * w
+            continue
+        if inp != 1:
+            raise ValueError(f"moving_input must be 1 or 2, got {inp!r}")
+        c = float(x[1])
+        if four:
+            x[3] += x[2] * disp + q_pos * c * disp * disp + w
+            w -= k_res * c * disp * disp
+            x[2] += c * disp
+        else:
+            tail = x[1:].copy()
+            for j in range(1, tail.size):
+                x[j + 1] = sum(tail[j - m] * disp**m / math.factorial(m) for m in range(j + 1))
+        x[0] += disp
+    out = np.zeros(order * length)
+    out[:length] = x
+    if four:
+        out[length + 3] = w / t
+    return out
