@@ -90,6 +90,13 @@ class ChainedForm:
         """
         arr = as_float_array(value, name)
         n = self.length
+        if arr.ndim == 1 and not at_rest:  # one state: the scalar planning path
+            if arr.shape[0] == self.n_states:
+                return np.array(arr, dtype=np.float64)
+            if arr.shape[0] == n:
+                out1 = np.zeros(self.n_states)
+                out1[:n] = arr
+                return out1
         if arr.ndim == 0 or arr.shape[-1] not in (n, self.n_states):
             full = "" if n == self.n_states else f" or (..., {self.n_states}) (a full state)"
             raise ValueError(

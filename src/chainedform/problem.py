@@ -12,7 +12,7 @@ state, broadcast against the other).
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -61,6 +61,12 @@ def input_bounds(value: Any, name: str = "max_input") -> tuple[float, float]:
     return (out[0], out[1])
 
 
+def _at_rest(z: FloatArray, length: int) -> bool:
+    rest = z[..., length:]
+    # A handful of numbers (the scalar planning path): Python is faster than numpy here.
+    return not any(rest.ravel().tolist()) if rest.size <= 16 else not rest.any()
+
+
 def _readonly(arr: FloatArray) -> FloatArray:
     arr.setflags(write=False)
     return arr
@@ -93,6 +99,11 @@ class Problem:
     total_duration: float | None = None
     max_input: tuple[float, float] | None = None
     max_abs_xi2: float | None = None
+    _rest: tuple[bool, bool] = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        n = self.model.length
+        object.__setattr__(self, "_rest", (_at_rest(self.start, n), _at_rest(self.goal, n)))
 
     @classmethod
     def build(
@@ -171,12 +182,12 @@ class Problem:
     @property
     def start_at_rest(self) -> bool:
         """Whether every start has zero derivatives."""
-        return not np.any(self.start[..., self.model.length :])
+        return self._rest[0]
 
     @property
     def goal_at_rest(self) -> bool:
         """Whether every goal has zero derivatives."""
-        return not np.any(self.goal[..., self.model.length :])
+        return self._rest[1]
 
     @property
     def is_trivial(self) -> bool:

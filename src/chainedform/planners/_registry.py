@@ -260,8 +260,11 @@ def plan(
         For a bad argument, an unknown option, or a model, batch or moving state the
         method does not support (the message names the methods that do).
     """
-    spec = get_method(method)
-    reject_unknown_options(options, set(spec.options), f"method {method!r}")
+    spec = _METHODS.get(method) if isinstance(method, str) else None
+    if spec is None:
+        spec = get_method(method)
+    if options and not options.keys() <= spec.options:
+        reject_unknown_options(options, set(spec.options), f"method {method!r}")
     if spec.solve is None:
         if as_model(model) != as_model(None):
             raise ValueError(
@@ -277,7 +280,7 @@ def plan(
                 )
             return spec.batch(start, goal, **options)
         return spec.function(start, goal, **options)
-    bounds = {k: options.pop(k) for k in PROBLEM_OPTIONS if k in options}
+    bounds = {k: options.pop(k) for k in PROBLEM_OPTIONS if k in options} if options else {}
     problem = Problem.build(start, goal, model=model, **bounds)
     _check(spec, problem)
     return spec.solve(problem, **options)
