@@ -215,5 +215,5 @@ def test_wrong_state_length_says_what_the_model_needs() -> None:
 
 
 def test_model_must_be_a_chained_form() -> None:
-    with pytest.raises(TypeError, match="model must be a chainedform.ChainedForm"):
+    with pytest.raises(TypeError, match=r"model must be a chainedform\.ChainedForm"):
         cf.plan([0, 0, 0], [1, 1, 1], model=(1, 3))  # type: ignore[arg-type]
