@@ -1,0 +1,177 @@
+"""Private: state switching on chains longer than three coordinates.
+
+The level sequences of :mod:`._chain_sequences` (order 1 with any length;
+orders 2 and 3 with length 4) become rest-to-rest phases of equal duration.
+Every ``u1`` phase holds ``xi2`` at a level bounded by the switching value
+``c``; the plan is checked exactly against the goal before it is returned.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from .._validation import nonzero_float, positive_float
+from ..errors import InfeasibleError, SolverError
+from ..plans import Plan
+from ..problem import Problem
+from ..profiles import Profile, get_profile
+from ..segments import Phase
+from ._capabilities import ModelSet
+from ._chain_sequences import chain_sequence
+
+__all__ = ["GOAL_RTOL", "LONG_CHAINS", "plan_long_chain"]
+
+#: Models with length >= 4 that have a state-switching sequence.
+LONG_CHAINS = ModelSet.of((1,), None) | ModelSet.of((2, 3), (4,))
+
+#: Relative end-state tolerance (of the problem's scale) every returned plan meets.
+GOAL_RTOL = 1e-9
+
+
+def _refuse(name: str, value: Any, hint: str) -> None:
+    if value is not None:
+        raise ValueError(
+            f"{name}={value!r} is not available on chains longer than 3 coordinates: {hint}"
+        )
+
+
+def plan_long_chain(
+    problem: Problem,
+    *,
+    switch_value: float | str | None,
+    phase_duration: float | None,
+    profile: Profile | str,
+    sequence: str,
+    objective: str | None,
+) -> Plan:
+    """Equal-phase state-switching plan for a chain with ``length >= 4``.
+
+    Parameters
+    ----------
+    problem : Problem
+        Rest to rest (``model in LONG_CHAINS``).
+    switch_value : float, optional
+        Level scale ``c > 0``: ``abs(xi2) <= c`` in every ``u1`` phase (default 1).
+    phase_duration : float, optional
+        Duration (s) of every phase (default 1 s, or the shortest that keeps
+        ``max_input`` with ``objective="time"``).
+    profile : Profile or str
+        Rest-to-rest profile of every phase, at the model's order.
+    sequence : {"paper"}
+        The level sequence for long chains (the only one).
+    objective : {None, "time"}
+        ``"time"``: the shortest equal phases under ``problem.max_input``.
+
+    Returns
+    -------
+    Plan
+
+    Raises
+    ------
+    InfeasibleError
+        If ``max_abs_xi2`` is below what the sequence needs (the message gives the
+        smallest bound that works).
+    SolverError
+        If rounding keeps the exact end state from the goal.
+    """
+    model = problem.model
+    _refuse("sequence", None if sequence == "paper" else sequence, "drop sequence")
+    _refuse(
+        "objective",
+        None if objective in (None, "time") else objective,
+        "use phase_duration (equal phases) or objective='time' with max_input",
+    )
+    _refuse(
+        "total_duration",
+        problem.total_duration,
+        "the phases are of equal duration; give phase_duration, or max_input for the shortest",
+    )
+    if switch_value == "optimal":
+        raise ValueError(
+            "switch_value='optimal' is not available on chains longer than 3 coordinates; give "
+            "a level c > 0 (abs(xi2) stays below it during every u1 phase)"
+        )
+    if switch_value is not None:
+        level = abs(nonzero_float(switch_value, "switch_value"))
+    else:
+        level = 1.0 if problem.max_abs_xi2 is None else problem.max_abs_xi2
+    prof = get_profile(profile)
+    if not prof.supports(model.order):
+        raise ValueError(
+            f"profile {prof.name!r} is not defined for order {model.order}; use "
+            "profile='min_energy'"
+        )
+    if objective == "time" and problem.max_input is None:
+        raise ValueError("objective='time' needs max_input=(U1, U2)")
+    if objective == "time" and phase_duration is not None:
+        raise ValueError("objective='time' chooses the phase duration itself; drop phase_duration")
+    if objective is None and problem.max_input is not None and phase_duration is None:
+        objective = "time"
+    steps = chain_sequence(
+        model.order,
+        model.length,
+        problem.start_positions,
+        problem.goal_positions,
+        level,
+        prof.name,
+    )
+    steps = tuple((i, d) for i, d in steps if d != 0.0)
+    k = model.order
+    if objective == "time":
+        assert problem.max_input is not None
+        peak = prof.peak_coefficient_at(k)
+        duration = (
+            max((peak * abs(d) / problem.max_input[i - 1]) ** (1.0 / k) for i, d in steps)
+            if steps
+            else 1.0
+        )
+    else:
+        duration = (
+            1.0 if phase_duration is None else positive_float(phase_duration, "phase_duration")
+        )
+    segments = [Phase(i, n * duration, duration, d, prof, k) for n, (i, d) in enumerate(steps)]
+    meta: dict[str, Any] = {
+        "method": "state_switching",
+        "sequence": "paper",
+        "objective": objective,
+        "switch_value": level,
+        "phase_duration": duration,
+        "profile": prof.name,
+        "goal": problem.goal.tolist(),
+    }
+    if problem.max_input is not None:
+        meta["max_input"] = list(problem.max_input)
+    result = Plan._trusted(np.array(problem.start), tuple(segments), meta, model)
+    _verify(result, problem)
+    return result
+
+
+def _verify(result: Plan, problem: Problem) -> None:
+    """The exact end state is the goal and every bound holds (exact peaks)."""
+    miss = float(np.max(np.abs(result.final_state - problem.goal)))
+    if miss > GOAL_RTOL * max(1.0, problem.scale):
+        raise SolverError(
+            f"state_switching: the exact end state misses the goal by {miss:.3g} (rounding "
+            "with extreme levels or displacements); use a switch_value nearer the problem's size"
+        )
+    if problem.max_input is not None:
+        peaks = result.peak_inputs()
+        bounds = problem.max_input
+        if any(p > u * (1.0 + 1e-12) for p, u in zip(peaks, bounds, strict=True)):
+            raise InfeasibleError(  # pragma: no cover - the durations are chosen for it
+                f"peaks {peaks.tolist()} exceed max_input={list(bounds)}"
+            )
+    if problem.max_abs_xi2 is not None and result.segments:
+        # The rest-to-rest profiles move monotonically, so xi2's extremes are at the switches.
+        need = float(np.max(np.abs(result.boundary_states[:, 1])))
+        if need > problem.max_abs_xi2 * (1.0 + 1e-12):
+            raise InfeasibleError(
+                f"max_abs_xi2={problem.max_abs_xi2!r} is too small for this sequence: xi2 "
+                f"reaches {need!r}; the smallest bound that works with this switch_value is "
+                f"max_abs_xi2={need!r} (or lower switch_value)"
+            )
+    if not math.isfinite(result.duration):  # pragma: no cover - durations are finite
+        raise SolverError("state_switching: non-finite plan duration")
