@@ -14,64 +14,84 @@ from matplotlib.artist import Artist
 from matplotlib.axes import Axes
 from matplotlib.collections import LineCollection
 
+from .model import ChainedForm
 from .plans import Plan
 
-__all__ = ["plot_path", "plot_time_series"]
+__all__ = ["plot_path", "plot_time_series", "state_label"]
 
-_STATE_LABELS = (
-    r"$z_1 = \xi_1$",
-    r"$z_2 = \xi_2$",
-    r"$z_3 = \xi_3$",
-    r"$z_4 = \dot\xi_1$",
-    r"$z_5 = \dot\xi_2$",
-    r"$z_6 = \dot\xi_3$",
-)
 _INPUT_LABELS = (r"$u_1$", r"$u_2$")
 
 
+def state_label(model: ChainedForm, index: int) -> str:
+    """TeX label of state ``index``: ``$z_4 = \\dot\\xi_1$`` for the paper's system."""
+    d, i = divmod(index, model.length)
+    xi = rf"\xi_{{{i + 1}}}" if i >= 9 else rf"\xi_{i + 1}"
+    mark = (xi, rf"\dot{xi}", rf"\ddot{xi}")[d] if d < 3 else rf"{xi}^{{({d})}}"
+    return rf"$z_{{{index + 1}}} = {mark}$" if index >= 9 else rf"$z_{index + 1} = {mark}$"
+
+
 def _phase_label(plan: Plan, k: int) -> str:
-    seg = plan.segments[k]
-    moving = getattr(seg, "input", None)
-    return f"{k + 1}: u{moving}" if moving is not None else f"{k + 1}: {seg.kind}"
+    return f"{k + 1}: {plan.segments[k].describe()}"
 
 
 def plot_time_series(
     plan: Plan, axes: Sequence[Axes] | np.ndarray | None = None, *, n: int = 801
 ) -> dict[str, Any]:
-    """Plot ``z1..z6`` and ``u1, u2`` against time with switching times marked.
+    """Plot every state and ``u1, u2`` against time with switching times marked.
 
     Parameters
     ----------
     plan : Plan
-    axes : sequence of 8 Axes, optional
-        Axes for ``z1..z6, u1, u2`` in that order. By default a new figure with a
-        4 x 2 grid (positions and velocities of each coordinate side by side, inputs last).
+    axes : sequence of n_states + 2 Axes, optional
+        Axes for ``z1..z{n_states}, u1, u2`` in that order. By default a new figure
+        with one row per chained coordinate and one column per derivative (for the
+        paper's system a 4 x 2 grid: positions and velocities side by side, inputs last).
     n : int
         Approximate number of samples.
 
     Returns
     -------
     dict
-        ``"figure"``, ``"axes"`` (8 Axes), ``"lines"`` (8 Line2D),
+        ``"figure"``, ``"axes"`` (n_states + 2 Axes), ``"lines"`` (n_states + 2 Line2D),
         ``"switches"`` (vertical lines) and ``"labels"`` (phase texts).
     """
+    model = plan.model
+    n_states, length, order = model.n_states, model.length, model.order
     if axes is None:
         import matplotlib.pyplot as plt
 
-        fig, grid = plt.subplots(4, 2, figsize=(10, 8), sharex=True, layout="constrained")
-        order = [grid[0, 0], grid[1, 0], grid[2, 0], grid[0, 1], grid[1, 1], grid[2, 1]]
-        ax_list = [*order, grid[3, 0], grid[3, 1]]
+        # One row per coordinate, one column per derivative, inputs in their own row; a
+        # first-order chain shows its inputs beside the coordinates instead.
+        cols = max(order, 2)
+        rows = length if order == 1 else length + 1
+        fig, grid = plt.subplots(
+            rows,
+            cols,
+            figsize=(5 * cols, 2 * rows),
+            sharex=True,
+            layout="constrained",
+            squeeze=False,
+        )
+        states = [grid[i, d] for d in range(order) for i in range(length)]
+        inputs = [grid[0, 1], grid[1, 1]] if order == 1 else [grid[length, 0], grid[length, 1]]
+        ax_list = [*states, *inputs]
+        used = {id(ax) for ax in ax_list}
+        for ax in grid.ravel():
+            if id(ax) not in used:
+                ax.set_visible(False)
     else:
         ax_list = list(np.asarray(axes, dtype=object).reshape(-1))
-        if len(ax_list) != 8:
-            raise ValueError(f"axes must hold 8 Axes (z1..z6, u1, u2), got {len(ax_list)}")
+        if len(ax_list) != n_states + 2:
+            raise ValueError(
+                f"axes must hold {n_states + 2} Axes (z1..z{n_states}, u1, u2), got {len(ax_list)}"
+            )
         fig = ax_list[0].figure
     t, z, u = plan.sample(n)
     lines = []
     for i, ax in enumerate(ax_list):
-        data = z[:, i] if i < 6 else u[:, i - 6]
-        (line,) = ax.plot(t, data, color="C0" if i < 6 else "C3", lw=1.6)
-        ax.set_ylabel(_STATE_LABELS[i] if i < 6 else _INPUT_LABELS[i - 6])
+        data = z[:, i] if i < n_states else u[:, i - n_states]
+        (line,) = ax.plot(t, data, color="C0" if i < n_states else "C3", lw=1.6)
+        ax.set_ylabel(state_label(model, i) if i < n_states else _INPUT_LABELS[i - n_states])
         ax.grid(True, alpha=0.3)
         lines.append(line)
     switches: list[Artist] = []
@@ -79,7 +99,7 @@ def plot_time_series(
         for tb in plan.breakpoints[1:-1]:
             switches.append(ax.axvline(tb, color="0.5", lw=0.8, ls="--"))
     labels: list[Artist] = []
-    top_axes = [ax_list[0], ax_list[3]]
+    top_axes = [ax_list[d * length] for d in range(order)]
     for k, seg in enumerate(plan.segments):
         mid = seg.start + 0.5 * seg.duration
         for ax in top_axes:
@@ -95,7 +115,8 @@ def plot_time_series(
                     color="0.3",
                 )
             )
-    for ax in ax_list[-2:]:
+    bottom = ax_list[-2:] if order > 1 else [ax_list[length - 1], *ax_list[-2:]]
+    for ax in bottom:
         ax.set_xlabel("time t [s]")
     return {"figure": fig, "axes": ax_list, "lines": lines, "switches": switches, "labels": labels}
 
@@ -108,7 +129,7 @@ def plot_path(
     cmap: str = "viridis",
     colorbar: bool = True,
 ) -> dict[str, Any]:
-    """Plot the ``(xi1, xi3)`` path coloured by ``xi2``.
+    """Plot the ``(xi1, xi3)`` path coloured by ``xi2`` (of any chained form).
 
     Parameters
     ----------

@@ -34,7 +34,8 @@ def build_parser() -> argparse.ArgumentParser:
     """The top-level parser with every subcommand."""
     parser = _OneLineParser(
         prog="chainedform",
-        description="Exact motion planning for the second-order chained form.",
+        description="Exact motion planning for chained forms of any order and length, and for "
+        "vehicles that reach them (hovercraft, PPR arm, PVTOL, unicycle, car).",
     )
     from .. import __version__
 

@@ -7,32 +7,56 @@ from typing import Any
 
 import numpy as np
 
-from ._common import format_table, number_list
+from ._common import (
+    add_model_arguments,
+    choose_method,
+    format_table,
+    model_from_args,
+    number_list,
+    parse_option,
+    state_from_numbers,
+)
 
-__all__ = ["phase_rows", "register"]
+__all__ = ["phase_rows", "planner_options", "register"]
 
 
 def register(sub: Any) -> None:
     p = sub.add_parser(
         "plan",
         help="plan a motion between two equilibria",
-        description="Plan a motion and print its phases. Numbers are comma-separated; "
-        "negative values may follow the option directly (--start -1,2,3).",
+        description="Plan a motion of a chained form of order K and length N (default the "
+        "paper's K = 2, N = 3) and print its phases. Numbers are comma-separated; negative "
+        "values may follow the option directly (--start -1,2,3).",
     )
+    add_model_arguments(p, defaults=True)
     p.add_argument(
         "--start",
         required=True,
-        type=number_list("--start", (3, 6)),
-        help="start: xi1,xi2,xi3, or six numbers xi1,xi2,xi3,xi1',xi2',xi3' (moving starts "
-        "need a sequence other than 'paper')",
+        type=number_list("--start"),
+        help="start: N positions xi1..xiN at rest, or N*K numbers (a full state, derivatives "
+        "after positions: xi1..xiN, xi1'..xiN', ...); moving starts need a method and "
+        "sequence that accept them",
     )
     p.add_argument(
         "--goal",
         required=True,
-        type=number_list("--goal", (3, 6)),
-        help="goal: xi1,xi2,xi3 (or six numbers with zero velocities)",
+        type=number_list("--goal"),
+        help="goal: N positions, or N*K numbers",
     )
-    p.add_argument("--method", default="state_switching", help="planning method")
+    p.add_argument(
+        "--method",
+        default=None,
+        help="planning method (default: state_switching where it plans for the model, else "
+        "the first method that does)",
+    )
+    p.add_argument(
+        "--option",
+        action="append",
+        default=[],
+        type=parse_option,
+        metavar="NAME=VALUE",
+        help="any planner option, e.g. stage_duration=2 or max_input=1,2 (repeatable)",
+    )
     p.add_argument(
         "--switch-value",
         type=float,
@@ -84,7 +108,11 @@ def register(sub: Any) -> None:
 
 
 def planner_options(args: argparse.Namespace) -> dict[str, Any]:
-    """Planner keyword options from the parsed arguments (only those given)."""
+    """Planner keyword options from the parsed arguments (only those given).
+
+    ``--option NAME=VALUE`` pairs are added to the dedicated flags; naming an option
+    twice, or ``model``/``method`` (which have their own flags), is an error.
+    """
     options: dict[str, Any] = {}
     if args.switch_value is not None:
         options["switch_value"] = args.switch_value
@@ -101,6 +129,12 @@ def planner_options(args: argparse.Namespace) -> dict[str, Any]:
     bounds = getattr(args, "max_input", None)
     if bounds is not None:
         options["max_input"] = tuple(bounds) if len(bounds) == 2 else float(bounds[0])
+    for name, value in getattr(args, "option", []):
+        if name in ("model", "method"):
+            raise ValueError(f"--option {name}=...: use --order/--length and --method instead")
+        if name in options:
+            raise ValueError(f"--option {name}: the option {name!r} is given twice")
+        options[name] = value
     return options
 
 
@@ -126,13 +160,18 @@ def run(args: argparse.Namespace) -> int:
     from ..io import save_plan, write_csv
     from ..planners import plan as make_plan
 
-    plan = make_plan(args.start, args.goal, method=args.method, **planner_options(args))
+    model = model_from_args(args.order, args.length)
+    start = state_from_numbers(args.start, "--start", model)
+    goal = model.state(state_from_numbers(args.goal, "--goal", model), "--goal")
+    method = choose_method(args.method, model)
+    options = planner_options(args)
+    if not model.is_paper:
+        options["model"] = model
+    plan = make_plan(start, goal, method=method, **options)
     headers = ("step", "input", "start [s]", "duration [s]", "displacement", "amplitude")
     print(format_table(headers, phase_rows(plan)))
-    goal = np.zeros(6)
-    goal[: len(args.goal)] = args.goal
-    if len(args.goal) == 3:
-        goal[3:] = 0.0
+    if not model.is_paper:
+        print(f"model {model}, method {method}")
     err = float(np.max(np.abs(plan.final_state - goal)))
     peaks = plan.peak_inputs()
     print(
@@ -141,10 +180,10 @@ def run(args: argparse.Namespace) -> int:
     )
     meta = plan.meta or {}
     if "levels" in meta:
-        s1, s2 = meta["levels"]
+        levels = ", ".join(f"{float(v):.10g}" for v in np.ravel(meta["levels"]))
         print(
             f"sequence {meta.get('sequence')}, objective {meta.get('objective')}, "
-            f"profile {meta.get('profile')}, levels of xi2 {s1:.10g}, {s2:.10g}"
+            f"profile {meta.get('profile')}, levels of xi2 {levels}"
         )
     print(f"end error (closed form) {err:.3e}")
     if args.json:
@@ -154,15 +193,19 @@ def run(args: argparse.Namespace) -> int:
         write_csv(plan, args.csv)
         print(f"time series written to {args.csv}")
     if args.plot:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        from ..plotting import plot_time_series
-
-        art = plot_time_series(plan)
-        art["figure"].savefig(args.plot, dpi=120)
-        plt.close(art["figure"])
-        print(f"figure written to {args.plot}")
+        _plot(plan, args.plot)
     return 0
+
+
+def _plot(plan: Any, path: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..plotting import plot_time_series
+
+    art = plot_time_series(plan)
+    art["figure"].savefig(path, dpi=120)
+    plt.close(art["figure"])
+    print(f"figure written to {path}")

@@ -7,7 +7,7 @@ import dataclasses
 import math
 from typing import Any
 
-from ._common import format_table, number_list
+from ._common import format_table, number_list, parse_option
 
 __all__ = ["TOLERANCE", "parse_option", "register"]
 
@@ -28,25 +28,8 @@ _PARAM_HELP = {
     "span": "wing span in m (drawing)",
     "radius": "body radius in m (drawing)",
     "wheelbase": "wheelbase L in m",
-    "max_steering": "steering-angle limit in rad, below pi/2",
+    "max_steering": "steering-angle limit in rad (even with --degrees), below pi/2",
 }
-
-
-def parse_option(text: str) -> tuple[str, Any]:
-    """``"name=value"`` -> ``(name, value)`` with ``value`` a float when it parses as one."""
-    name, sep, raw = text.partition("=")
-    if not sep or not name.strip():
-        raise argparse.ArgumentTypeError(f"--option expects name=value, got {text!r}")
-    value: Any
-    lowered = raw.strip().lower()
-    if lowered in ("true", "false"):
-        value = lowered == "true"
-    else:
-        try:
-            value = float(raw)
-        except ValueError:
-            value = raw
-    return name.strip().replace("-", "_"), value
 
 
 def _add_common(p: argparse.ArgumentParser) -> None:
@@ -54,7 +37,8 @@ def _add_common(p: argparse.ArgumentParser) -> None:
         "--start",
         required=True,
         type=number_list("--start", (3, 4)),
-        help="start pose x,y,th at rest (m, m, rad; joint values for ppr; car: x,y,th[,phi])",
+        help="start pose x,y,th at rest (m, m, rad; joint values for ppr; car: x,y,th[,phi] "
+        "with the steering angle phi, 0 if left out)",
     )
     p.add_argument(
         "--goal",
@@ -65,7 +49,12 @@ def _add_common(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--degrees", action="store_true", help="read the angles of --start/--goal in degrees"
     )
-    p.add_argument("--method", default="state_switching", help="chained planner (%(default)s)")
+    p.add_argument(
+        "--method",
+        default=None,
+        help="chained planner (default: state_switching where it plans for the vehicle's "
+        "chained form, else the first method that does)",
+    )
     p.add_argument(
         "--switch-value", type=float, default=None, help="xi2 level c (1 is 45 deg; default 1)"
     )
@@ -139,7 +128,9 @@ def _options(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..planners import default_method
     from ..vehicles import get_vehicle, plan_vehicle, simulate_vehicle
+    from ..vehicles._base import SteeredVehicle
 
     params = {
         k[len("param_") :]: v
@@ -147,10 +138,7 @@ def run(args: argparse.Namespace) -> int:
         if k.startswith("param_") and v is not None
     }
     vehicle = get_vehicle(args.vehicle, **params)
-    start, goal = list(args.start), list(args.goal)
-    if args.degrees:
-        start[2:] = [math.radians(a) for a in start[2:]]
-        goal[2:] = [math.radians(a) for a in goal[2:]]
+    start, goal = _start_goal(args)
     if not 0.0 < args.max_angle_deg < 90.0:
         raise ValueError(f"--max-angle-deg must lie in (0, 90), got {args.max_angle_deg:g}")
     traj = plan_vehicle(
@@ -161,9 +149,10 @@ def run(args: argparse.Namespace) -> int:
         max_angle=math.radians(args.max_angle_deg),
         **_options(args),
     )
-    print(f"{vehicle!r}")
+    method = default_method(vehicle.model) if args.method is None else args.method
+    print(f"{vehicle!r}, chained form {vehicle.model}")
     print(
-        f"plan: {args.method}, {len(traj.plan)} segments, duration {traj.duration:.10g} s, "
+        f"plan: {method}, {len(traj.plan)} segments, duration {traj.duration:.10g} s, "
         f"from pose {_pose(traj.start_pose)} to {_pose(traj.goal_pose)}"
     )
     peaks, times = traj.peak_inputs(), traj.peak_input_times()
@@ -179,15 +168,22 @@ def run(args: argparse.Namespace) -> int:
         f"peak |th| {math.degrees(angle):.6g} deg at t = {t_angle:.6g} s "
         f"(max_angle {args.max_angle_deg:g} deg)"
     )
+    if isinstance(vehicle, SteeredVehicle):
+        phi, t_phi = traj.peak_steering()
+        print(
+            f"peak |phi| {math.degrees(phi):.6g} deg at t = {t_phi:.6g} s "
+            f"(max_steering {math.degrees(vehicle.max_steering):.6g} deg)"
+        )
     sim = simulate_vehicle(traj)
     print(
         "physical re-simulation (solve_ivp DOP853, rtol 1e-12, atol 1e-13, restarted at "
         f"{len(traj.breakpoints) - 2} switches, {sim.n_rhs} rhs calls):"
     )
+    velocity = f", velocity {sim.velocity_error:.3e}" if vehicle.model.order >= 2 else ""
     print(
-        f"  end-pose error: position {sim.position_error:.3e} m, angle {sim.angle_error:.3e} rad, "
-        f"velocity {sim.velocity_error:.3e}; max deviation from the exact trajectory "
-        f"{sim.max_deviation:.3e}"
+        f"  end-pose error: position {sim.position_error:.3e} m, angle {sim.angle_error:.3e} rad"
+        f"{velocity}, largest state component {sim.final_error:.3e}; max deviation from the "
+        f"exact trajectory {sim.max_deviation:.3e}"
     )
     _outputs(args, traj)
     if sim.final_error > TOLERANCE:
@@ -198,6 +194,15 @@ def run(args: argparse.Namespace) -> int:
 
 def _pose(p: Any) -> str:
     return f"({p[0]:.6g} m, {p[1]:.6g} m, {math.degrees(p[2]):.6g} deg)"
+
+
+def _start_goal(args: argparse.Namespace) -> tuple[list[float], list[float]]:
+    """``--start``/``--goal`` in SI units (angles, from the third number on, in rad)."""
+    start, goal = list(args.start), list(args.goal)
+    if args.degrees:
+        start[2:] = [math.radians(a) for a in start[2:]]
+        goal[2:] = [math.radians(a) for a in goal[2:]]
+    return start, goal
 
 
 def _outputs(args: argparse.Namespace, traj: Any) -> None:

@@ -10,8 +10,10 @@ from . import ocp as _ocp  # noqa: F401  (registers the method; CasADi is lazy)
 from . import state_switching as _state_switching  # noqa: F401  (registers the method)
 from ._capabilities import ANY_MODEL, NO_MODEL, PAPER_MODEL, Capabilities, ModelSet
 from ._registry import (
+    DEFAULT_METHOD,
     PlannerSpec,
     available_methods,
+    default_method,
     get_method,
     methods_supporting,
     plan,
@@ -21,12 +23,14 @@ from ._registry import (
 
 __all__ = [
     "ANY_MODEL",
+    "DEFAULT_METHOD",
     "NO_MODEL",
     "PAPER_MODEL",
     "Capabilities",
     "ModelSet",
     "PlannerSpec",
     "available_methods",
+    "default_method",
     "get_method",
     "methods_supporting",
     "plan",

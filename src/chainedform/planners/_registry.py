@@ -23,8 +23,10 @@ from ..problem import PROBLEM_OPTIONS, Problem, as_model
 from ._capabilities import PAPER_MODEL, Capabilities
 
 __all__ = [
+    "DEFAULT_METHOD",
     "PlannerSpec",
     "available_methods",
+    "default_method",
     "get_method",
     "methods_supporting",
     "plan",
@@ -184,6 +186,27 @@ def methods_supporting(
             continue
         out.append(name)
     return tuple(out)
+
+
+#: The preferred method, used whenever it supports the model.
+DEFAULT_METHOD = "state_switching"
+
+
+def default_method(model: ChainedForm) -> str:
+    """The method used when none is named: state switching where it plans for ``model``,
+    otherwise the first registered method (by name) that does.
+
+    Raises
+    ------
+    ValueError
+        If no registered method declares support for ``model``.
+    """
+    supporting = methods_supporting(model)
+    if DEFAULT_METHOD in supporting:
+        return DEFAULT_METHOD
+    if not supporting:
+        raise ValueError(f"no registered planning method plans for {model}")
+    return supporting[0]
 
 
 def _is_batch(value: ArrayLike) -> bool:

@@ -15,14 +15,15 @@ First order (kinematic, the state is the pose):
 * :class:`KinematicCar` (rear-axle speed and steering rate, steering limit),
   ``ChainedForm(1, 4)``.
 
-:func:`plan_vehicle` plans between rest poses and returns a
+:func:`plan_vehicle` plans between rest poses (with the vehicle's default
+planner unless one is named) and returns a
 :class:`VehicleTrajectory` (exact physical states and inputs, peaks, JSON and
 CSV export); :func:`simulate_vehicle` re-integrates the physical model as an
 independent check; :func:`animate` writes a GIF or MP4 and
 :func:`plot_vehicle_inputs` / :func:`plot_vehicle_path` draw figures.
 """
 
-from ._base import Glyph, SecondOrderVehicle, Sketch, Vehicle
+from ._base import Glyph, SecondOrderVehicle, Sketch, SteeredVehicle, Vehicle
 from .animation import animate
 from .car import KinematicCar
 from .chart import DEFAULT_MAX_ANGLE, chart_bound, check_chart, check_pose
@@ -45,6 +46,7 @@ __all__ = [
     "PPRArm",
     "SecondOrderVehicle",
     "Sketch",
+    "SteeredVehicle",
     "Unicycle",
     "Vehicle",
     "VehicleSimulation",

@@ -8,11 +8,12 @@ the pose itself for the unicycle and ``(x, y, th, phi)`` for the kinematic car.
 Physical inputs ``f`` have shape ``(..., 2)`` with names and units given by the
 vehicle. Chained states ``z`` and inputs ``u`` are those of ``vehicle.model``
 (``(..., model.n_states)``, ``(..., 2)``); ``z[..., heading_index]`` is
-``chart_sign * tan(th)``.
+``chart_sign * tan(th)``. A vehicle with a steering limit (the car) also
+implements :class:`SteeredVehicle`.
 
-All three vehicles reach the chained form through ``xi2 = +-tan(th)``, so they
-share the identity ``(tan th)'' = (th'' + 2 tan(th) th'^2) / cos(th)^2`` and its
-inverse, implemented here once. The chart is ``abs(th) < pi/2``.
+The three second-order vehicles reach the chained form through ``xi2 = +-tan(th)``,
+so they share the identity ``(tan th)'' = (th'' + 2 tan(th) th'^2) / cos(th)^2`` and
+its inverse, implemented here once. The chart is ``abs(th) < pi/2`` for every vehicle.
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ __all__ = [
     "Glyph",
     "SecondOrderVehicle",
     "Sketch",
+    "SteeredVehicle",
     "Vehicle",
     "angle_acceleration",
     "check_accelerations",
@@ -158,6 +160,20 @@ class SecondOrderVehicle(Vehicle, Protocol):
 
     def chained_accelerations(self, q: ArrayLike, acc: ArrayLike) -> FloatArray:
         """``(xi1'', xi2'', xi3'')`` of states ``q`` with accelerations ``(x'', y'', th'')``."""
+        ...
+
+
+@runtime_checkable
+class SteeredVehicle(Vehicle, Protocol):
+    """A :class:`Vehicle` with a steering angle bounded by ``max_steering`` (the car)."""
+
+    @property
+    def max_steering(self) -> float:
+        """Largest accepted ``abs(phi)`` in rad, in ``(0, pi/2)``."""
+        ...
+
+    def steering_angle(self, z: ArrayLike) -> FloatArray:
+        """Steering angle ``phi`` in rad of chained states ``z``, shape ``z.shape[:-1]``."""
         ...
 
 

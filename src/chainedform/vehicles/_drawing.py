@@ -126,8 +126,12 @@ class VehicleArtists:
         if self.time_text is not None:
             names = traj.vehicle.input_names
             units = traj.vehicle.input_units
+            angles = f"th = {math.degrees(float(q[2])):6.1f} deg"
+            if "phi" in traj.vehicle.state_names:  # the car's steering angle
+                phi = float(q[traj.vehicle.state_names.index("phi")])
+                angles += f"   phi = {math.degrees(phi):6.1f} deg"
             self.time_text.set_text(
-                f"t = {t:6.3f} s   th = {math.degrees(float(q[2])):6.1f} deg\n"
+                f"t = {t:6.3f} s   {angles}\n"
                 f"{names[0]} = {f[0]:8.3g} {units[0]}   {names[1]} = {f[1]:8.3g} {units[1]}"
             )
         return self.artists()

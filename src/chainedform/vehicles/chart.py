@@ -5,12 +5,15 @@ Every vehicle here has a chained coordinate ``z[heading_index] = +-tan(th)``
 ``abs(th) < pi/2`` and whose inputs grow like ``1 / cos(th)^2`` near the edge. A
 trajectory is accepted when its angle stays within a user-set ``max_angle``
 (default 80 deg), i.e. ``abs(tan th) <= tan(max_angle)``; for ``heading_index == 1``
-that bound is also what planners with a ``max_abs_xi2`` option are given.
+that bound is also what planners honouring the bound ``max_abs_xi2`` are given.
+:func:`chart_exit` watches any scalar quantity of the chained state the same way
+(the car's steering angle, for instance).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -21,7 +24,14 @@ from .._validation import FloatArray, as_float_array, equilibrium_positions, fin
 from ..errors import ChartError
 from ..plans import Plan
 
-__all__ = ["DEFAULT_MAX_ANGLE", "chart_bound", "chart_exit", "check_chart", "check_pose"]
+__all__ = [
+    "DEFAULT_MAX_ANGLE",
+    "chart_bound",
+    "chart_exit",
+    "check_chart",
+    "check_pose",
+    "component",
+]
 
 #: Default largest accepted ``abs(th)``: 80 degrees, in rad.
 DEFAULT_MAX_ANGLE = math.radians(80.0)
@@ -99,46 +109,73 @@ def check_pose(
     return p
 
 
-def _segment_xi2(plan: Plan, k: int, tau: ArrayLike, index: int = 1) -> FloatArray:
+#: A scalar quantity of chained states: ``(..., n_states) -> (...)``.
+StateQuantity = Callable[[FloatArray], FloatArray]
+
+
+def component(index: int) -> StateQuantity:
+    """The quantity ``z[..., index]``."""
+
+    def value(z: FloatArray) -> FloatArray:
+        return np.asarray(z[..., index])
+
+    return value
+
+
+def _on_segment(plan: Plan, k: int, tau: ArrayLike, quantity: StateQuantity) -> FloatArray:
     seg = plan.segments[k]
     tau = np.asarray(tau, dtype=np.float64)
-    return np.asarray(seg.flow(plan.boundary_states[k], tau)[..., index])
+    return np.asarray(quantity(seg.flow(plan.boundary_states[k], tau, model=plan.model)))
 
 
 def chart_exit(
-    plan: Plan, bound: float, *, index: int = 1
+    plan: Plan, bound: float, *, index: int = 1, quantity: StateQuantity | None = None
 ) -> tuple[float, float, float, float] | None:
-    """First time where ``abs(z[index])`` (default ``xi2``) exceeds ``bound``, and the peak.
+    """First time where ``abs(q(z))`` exceeds ``bound``, and the peak of ``abs(q(z))``.
 
-    Each segment is sampled at 257 points and every sampled local maximum of
-    ``abs(xi2)`` is refined by bounded scalar minimisation, so excursions
-    narrower than the sampling are found too.
+    The quantity ``q`` is ``z[index]`` (default ``xi2``) unless ``quantity`` is given.
+    Each segment is sampled at 257 points and its three highest sampled local
+    maxima of ``abs(q)`` are refined by bounded scalar minimisation, so
+    excursions narrower than the sampling are found too; the first crossing is
+    then located by Brent's method.
+
+    Parameters
+    ----------
+    plan : Plan
+        A chained plan (any model).
+    bound : float
+        Largest accepted ``abs(q)``.
+    index : int
+        Position of the chained coordinate watched, when ``quantity`` is not given.
+    quantity : callable, optional
+        ``quantity(z)`` for states ``z`` of shape ``(..., n_states)``, shape ``(...)``.
 
     Returns
     -------
-    None or (t_exit, xi2_exit, t_peak, xi2_peak)
-        ``None`` when ``abs(xi2) <= bound`` throughout; otherwise the first
-        crossing time (s) and ``xi2`` there, and the time and value of the largest ``abs(xi2)``.
+    None or (t_exit, q_exit, t_peak, q_peak)
+        ``None`` when ``abs(q) <= bound`` throughout; otherwise the first
+        crossing time (s) and ``q`` there, and the time and value of the largest ``abs(q)``.
     """
+    q = component(index) if quantity is None else quantity
     if not plan.segments:
-        x2 = float(plan.start[index])
+        x2 = float(q(plan.start))
         return None if abs(x2) <= bound else (plan.t0, x2, plan.t0, x2)
     first: tuple[float, float] | None = None
     peak = (-1.0, plan.t0, 0.0)
     for k, seg in enumerate(plan.segments):
         tau = np.linspace(0.0, seg.duration, _SAMPLES_PER_SEGMENT)
-        a = np.abs(_segment_xi2(plan, k, tau, index))
+        a = np.abs(_on_segment(plan, k, tau, q))
         left = np.concatenate([[-np.inf], a[:-1]])
         right = np.concatenate([a[1:], [-np.inf]])
         is_max = (a >= left) & (a >= right) & ((a > left) | (a > right))
-        # Plateaus (xi2 held constant) need no refinement; keep the three highest maxima.
+        # Plateaus (the quantity held constant) need no refinement; keep the three highest maxima.
         maxima = np.flatnonzero(is_max)
         candidates = [int(i) for i in maxima[np.argsort(-a[maxima])][:3]]
         refined: list[tuple[float, float]] = []
         for i in candidates:
             lo, hi = tau[max(i - 1, 0)], tau[min(i + 1, tau.size - 1)]
             res = minimize_scalar(
-                lambda s, k=k: -abs(float(_segment_xi2(plan, k, s, index))),
+                lambda s, k=k: -abs(float(_on_segment(plan, k, s, q))),
                 bounds=(lo, hi),
                 method="bounded",
                 options={"xatol": 1e-12 * max(seg.duration, 1.0)},
@@ -146,38 +183,38 @@ def chart_exit(
             t_best, v_best = (float(res.x), -float(res.fun)) if -res.fun > a[i] else (tau[i], a[i])
             refined.append((t_best, v_best))
             if v_best > peak[0]:
-                peak = (v_best, seg.start + t_best, float(_segment_xi2(plan, k, t_best, index)))
+                peak = (v_best, seg.start + t_best, float(_on_segment(plan, k, t_best, q)))
         if first is None:
             over = [(t, v) for t, v in refined if v > bound]
             over_samples = np.flatnonzero(a > bound)
             if over or over_samples.size:
                 t_over = min([t for t, _ in over] + [float(tau[j]) for j in over_samples[:1]])
-                first = _first_crossing(plan, k, tau, bound, t_over, index)
+                first = _first_crossing(plan, k, tau, bound, t_over, q)
     if first is None:
         return None
     return first[0], first[1], peak[1], peak[2]
 
 
 def _first_crossing(
-    plan: Plan, k: int, tau: FloatArray, bound: float, t_over: float, index: int = 1
+    plan: Plan, k: int, tau: FloatArray, bound: float, t_over: float, quantity: StateQuantity
 ) -> tuple[float, float]:
-    """Earliest local time before ``t_over`` where ``abs(xi2)`` reaches ``bound`` (brentq)."""
+    """Earliest local time before ``t_over`` where ``abs(q)`` reaches ``bound`` (brentq)."""
     seg = plan.segments[k]
     grid = np.append(tau[tau < t_over], t_over)
-    a = np.abs(_segment_xi2(plan, k, grid, index))
+    a = np.abs(_on_segment(plan, k, grid, quantity))
     idx = int(np.flatnonzero(a > bound)[0])
     if idx == 0:
         t_cross = 0.0
     else:
         t_cross = float(
             brentq(
-                lambda s: abs(float(_segment_xi2(plan, k, s, index))) - bound,
+                lambda s: abs(float(_on_segment(plan, k, s, quantity))) - bound,
                 grid[idx - 1],
                 grid[idx],
                 xtol=1e-14 * max(seg.duration, 1.0),
             )
         )
-    return seg.start + t_cross, float(_segment_xi2(plan, k, t_cross, index))
+    return seg.start + t_cross, float(_on_segment(plan, k, t_cross, quantity))
 
 
 def check_chart(
@@ -209,9 +246,12 @@ def check_chart(
     t_exit, x_exit, t_peak, x_peak = found
     deg_exit = math.degrees(sign * math.atan(x_exit))
     deg_peak = math.degrees(sign * math.atan(x_peak))
+    if index == 1:  # xi2 = +-tan(th): the planners' level and bound act on the heading
+        hint = "use a smaller switch_value (1 is 45 deg), a planner option max_abs_xi2, or"
+    else:
+        hint = "plan a motion that turns less, or use"
     raise ChartError(
         f"the trajectory leaves the chart at t = {t_exit:.6g} s, where th = {deg_exit:.4g} deg "
         f"passes max_angle = {math.degrees(limit):.4g} deg (it reaches {deg_peak:.4g} deg at "
-        f"t = {t_peak:.6g} s); use a smaller switch_value (1 is 45 deg), a planner option "
-        "max_abs_xi2, or a larger max_angle (below 90 deg)"
+        f"t = {t_peak:.6g} s); {hint} a larger max_angle (below 90 deg)"
     )

@@ -147,7 +147,8 @@ def simulate_vehicle(
             if tc in (_a, _b):
                 tc = _a + (_b - _a) * (1e-12 if tc == _a else 1.0 - 1e-12)
             tau = np.array([tc - _seg.start])
-            f = vehicle.inputs_from_chained(_seg.flow(_z, tau)[0], _seg.inputs(tau)[0])
+            z = _seg.flow(_z, tau, model=plan.model)[0]
+            f = vehicle.inputs_from_chained(z, _seg.inputs(tau)[0])
             return vehicle.dynamics(q, f)
 
         last = n_piece == len(pieces) - 1

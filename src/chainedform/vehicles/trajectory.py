@@ -6,8 +6,10 @@ chained states and inputs, so they are exact too. Files:
 
 * JSON ``{"format": "chainedform.vehicle_trajectory", "version": 1,
   "vehicle": {"kind": ..., "params": {...}}, "max_angle": rad,
-  "plan": <a chainedform.plan dict>, "summary": {...}}``; ``summary`` (poses,
-  duration, peaks) is written for readers and ignored when loading;
+  "plan": <a chainedform.plan dict>, "summary": {...}}``; the plan dict records
+  the chained model (``"model": {"order": k, "length": n}``, absent for the
+  paper's system), and ``summary`` (model, poses, duration, peaks) is written for
+  readers and ignored when loading;
 * CSV with columns ``t``, the physical states and inputs, then the chained
   states and inputs ``z1..zN, u1, u2`` (``N = vehicle.model.n_states``).
 """
@@ -29,9 +31,9 @@ from .._validation import FloatArray
 from ..errors import ChartError, PlanFormatError
 from ..io import plan_from_dict, plan_to_dict
 from ..plans import Plan
-from ._base import Vehicle
+from ._base import SteeredVehicle, Vehicle
 from ._peaks import segment_peaks
-from .chart import DEFAULT_MAX_ANGLE, check_chart, validate_max_angle
+from .chart import DEFAULT_MAX_ANGLE, chart_exit, check_chart, validate_max_angle
 
 __all__ = [
     "TRAJECTORY_FORMAT",
@@ -96,26 +98,26 @@ class VehicleTrajectory:
         self._check_steering()
 
     def _check_steering(self) -> None:
-        """``ChartError`` if a vehicle with ``steering_angle`` reaches its ``max_steering``."""
-        steering = getattr(self.vehicle, "steering_angle", None)
-        if not callable(steering):
+        """``ChartError`` if a steered vehicle's ``abs(phi)`` reaches its ``max_steering``.
+
+        The steering angle is watched like the heading (:func:`.chart.chart_exit`:
+        dense samples, refined maxima, the crossing time by Brent's method).
+        """
+        vehicle = self.vehicle
+        if not isinstance(vehicle, SteeredVehicle):
             return
-        limit = float(getattr(self.vehicle, "max_steering"))  # noqa: B009
-        plan = self.plan
-
-        def phi(k: int, tau: FloatArray) -> FloatArray:
-            z = plan.segments[k].flow(plan.boundary_states[k], tau)
-            return np.asarray(steering(z))[..., None]
-
-        peak, when = segment_peaks(phi, plan, 1)
-        start = abs(float(steering(plan.start)))
-        value, t_peak = (start, plan.t0) if start >= peak[0] else (float(peak[0]), float(when[0]))
-        if value >= limit:
-            raise ChartError(
-                f"the trajectory's steering angle reaches {math.degrees(value):.4g} deg at "
-                f"t = {t_peak:.6g} s, at or beyond max_steering = {math.degrees(limit):.4g} deg; "
-                "plan a longer or gentler motion (smaller switch_value) or raise max_steering"
-            )
+        limit = float(vehicle.max_steering)
+        # abs(phi) >= limit is refused: the largest accepted value is the float below it.
+        found = chart_exit(self.plan, math.nextafter(limit, 0.0), quantity=vehicle.steering_angle)
+        if found is None:
+            return
+        t_exit, _, t_peak, phi_peak = found
+        raise ChartError(
+            f"the trajectory's steering angle reaches max_steering = {math.degrees(limit):.4g} "
+            f"deg at t = {t_exit:.6g} s (it reaches {math.degrees(phi_peak):.4g} deg at "
+            f"t = {t_peak:.6g} s); plan a gentler motion (planner options that keep "
+            "the curvature xi2 small) or raise max_steering"
+        )
 
     # ------------------------------------------------------------------ timing
     @property
@@ -166,7 +168,7 @@ class VehicleTrajectory:
         """
         seg = self.plan.segments[k]
         tau = np.asarray(tau, dtype=np.float64)
-        z = seg.flow(self.plan.boundary_states[k], tau)
+        z = seg.flow(self.plan.boundary_states[k], tau, model=self.plan.model)
         return self.vehicle.from_chained(z), self.vehicle.inputs_from_chained(z, seg.inputs(tau))
 
     def sample(self, n: int = 501) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -218,12 +220,45 @@ class VehicleTrajectory:
         value, when = self._angle_peak
         return float(value[0]), float(when[0])
 
+    @cached_property
+    def _steering_peak(self) -> tuple[FloatArray, FloatArray]:
+        vehicle = self.vehicle
+        if not isinstance(vehicle, SteeredVehicle):
+            raise TypeError(f"the {vehicle.kind} has no steering angle")
+        plan = self.plan
+
+        def phi(k: int, tau: FloatArray) -> FloatArray:
+            z = plan.segments[k].flow(plan.boundary_states[k], tau, model=plan.model)
+            return np.asarray(vehicle.steering_angle(z))[..., None]
+
+        value, when = segment_peaks(phi, plan, 1)
+        start = abs(float(vehicle.steering_angle(plan.start)))
+        if start >= value[0]:  # also the whole answer for a plan without segments
+            return np.array([start]), np.array([plan.t0])
+        return value, when
+
+    def peak_steering(self) -> tuple[float, float]:
+        """Largest ``abs(phi)`` in rad and the time (s) it occurs (steered vehicles only).
+
+        Raises
+        ------
+        TypeError
+            If the vehicle has no steering angle (see :class:`SteeredVehicle`).
+        """
+        value, when = self._steering_peak
+        return float(value[0]), float(when[0])
+
     def summary(self) -> dict[str, Any]:
-        """Poses, duration, peak inputs (with units and times) and the peak angle."""
+        """Model, poses, duration, peak inputs (with units and times), peak angles."""
         peaks, times = self._input_peaks
         angle, t_angle = self.peak_angle()
+        extra: dict[str, Any] = {}
+        if isinstance(self.vehicle, SteeredVehicle):
+            phi, t_phi = self.peak_steering()
+            extra["peak_steering"] = {"value": phi, "degrees": math.degrees(phi), "time": t_phi}
         return {
             "vehicle": self.vehicle.kind,
+            "model": self.vehicle.model.to_dict(),
             "start_pose": self.start_pose.tolist(),
             "goal_pose": self.goal_pose.tolist(),
             "duration": self.duration,
@@ -234,6 +269,7 @@ class VehicleTrajectory:
                 )
             },
             "peak_angle": {"value": angle, "degrees": math.degrees(angle), "time": t_angle},
+            **extra,
         }
 
     # ---------------------------------------------------------------- export
