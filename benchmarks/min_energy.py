@@ -5,16 +5,21 @@ of ``method="min_energy"`` (K = 8) with the optimal-control baseline
 ``method="ocp"`` (multiple shooting, N = 400 piecewise-constant intervals, IPOPT),
 taking for the reference the better of a cold IPOPT start and IPOPT warm-started
 from the polynomial plan; reports the planning time (median, p95) and failures.
-Targets (issue 4): energy within 1.01x of IPOPT on the paper's example and on
+Targets: energy within 1.01x of IPOPT on the paper's example and on
 >= 99 % of 1,000 random problems, median planning time < 1 ms, no failures.
 
 Random problems: ``xi1, xi3`` uniform in [-3, 3], ``xi2`` in [-1, 1], ``T`` in
 [2, 6] s; every fourth start moves (velocities uniform in [-0.5, 0.5]); goals
 are equilibria.
 
+A second table covers the other models the method declares (orders 1 to 3, lengths 3 to
+6): planning time (median, p95), certified share, failures and the largest closed-form
+end error on ``--model-problems`` seeded problems per model (positions uniform in
+[-1, 1], T = 4 s, every other start moving for orders >= 2).
+
 Run: ``python benchmarks/min_energy.py [--problems 1000] [--ipopt-problems 1000]
-[--seed 0] [--out docs/min_energy_benchmark.md]`` (``make bench`` runs every benchmark;
-``CHAINEDFORM_BENCH_QUICK=1`` uses 100 problems).
+[--model-problems 30] [--seed 0] [--out docs/min_energy_benchmark.md]`` (``make bench``
+runs every benchmark; ``CHAINEDFORM_BENCH_QUICK=1`` uses 100 problems, 5 per model).
 """
 
 from __future__ import annotations
@@ -31,7 +36,7 @@ import numpy as np
 import chainedform as cf
 from chainedform.errors import SolverError
 
-PAPER_IPOPT = 3.869  # published in the issue (IPOPT, N = 400, zero guess)
+PAPER_IPOPT = 3.869  # the published IPOPT optimum (N = 400, zero guess)
 
 
 def make_problems(n: int, seed: int) -> list[tuple[np.ndarray, np.ndarray, float]]:
@@ -57,11 +62,50 @@ def _ipopt(z0: np.ndarray, zf: np.ndarray, T: float, warm: cf.Plan | None) -> fl
     return float(p.energy())
 
 
+def model_rows(n_problems: int, seed: int) -> list[str]:
+    """The per-model table (every declared model of orders 1-3, lengths 3-6)."""
+    rows = [
+        "| model | problems | median / p95 time | certified | failures | max end error |",
+        "|---|---|---|---|---|---|",
+    ]
+    caps = cf.get_method("min_energy").capabilities
+    for k in (1, 2, 3):
+        for n in (3, 4, 5, 6):
+            model = cf.ChainedForm(k, n)
+            if model not in caps.models:
+                continue
+            rng = np.random.default_rng(seed + 10 * k + n)
+            times, errors, certified, failed = [], [], 0, 0
+            for i in range(n_problems):
+                start = model.state(rng.uniform(-1.0, 1.0, n))
+                if k > 1 and i % 2:
+                    start = rng.uniform(-0.5, 0.5, model.n_states)
+                goal = model.state(rng.uniform(-1.0, 1.0, n))
+                t0 = time.perf_counter()
+                try:
+                    p = cf.plan(start, goal, model=model, method="min_energy")
+                except SolverError:
+                    failed += 1
+                    continue
+                finally:
+                    times.append(time.perf_counter() - t0)
+                certified += bool(p.meta["certified"])
+                errors.append(float(np.max(np.abs(p.final_state - goal))))
+            ms = np.array(times) * 1e3
+            rows.append(
+                f"| ({k}, {n}) | {n_problems} | {np.median(ms):.2f} / "
+                f"{np.percentile(ms, 95):.2f} ms | {certified} | {failed} | "
+                f"{max(errors, default=float('nan')):.1e} |"
+            )
+    return rows
+
+
 def main() -> None:
     quick = os.environ.get("CHAINEDFORM_BENCH_QUICK") == "1"
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--problems", type=int, default=100 if quick else 1000)
     parser.add_argument("--ipopt-problems", type=int, default=100 if quick else 1000)
+    parser.add_argument("--model-problems", type=int, default=5 if quick else 30)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=None, help="also write the table here")
     args = parser.parse_args()
@@ -150,6 +194,7 @@ def main() -> None:
         f"| max end error, closed form | {max(end_errors):.2e} | |",
         f"| max end error, simulated (first {len(sim_errors)}) | {max(sim_errors):.2e} | |",
     ]
+    lines += ["", "## Other models", "", *model_rows(args.model_problems, args.seed)]
     text = "\n".join(lines)
     print(text)
     for msg in failures[:5]:

@@ -23,6 +23,7 @@ from chainedform.planners._bilinear import (
 )
 from chainedform.planners._kkt_starts import boundary_starts, start_points
 from chainedform.planners._legendre import end_condition_maps, end_state, to_power_series
+from chainedform.planners.min_energy import min_energy
 
 PAPER_START = (3.0, 0.5, 1.0)
 #: Energy of the K = 8 optimum on the paper's example (T = 4), from this planner; the
@@ -30,27 +31,32 @@ PAPER_START = (3.0, 0.5, 1.0)
 PAPER_ENERGY_K8 = 3.8689479119506585
 
 
-def _legendre_input(coefficients: np.ndarray, duration: float):
-    """``u(t) = T**-2 sum c_k sqrt(2k+1) P_k(2t/T - 1)`` evaluated by numpy.legendre."""
+def _legendre_input(coefficients: np.ndarray, duration: float, order: int = 2):
+    """``u(t) = T**-k sum c_k sqrt(2k+1) P_k(2t/T - 1)`` evaluated by numpy.legendre."""
     scaled = coefficients * np.sqrt(2.0 * np.arange(coefficients.size) + 1.0)
 
     def u(t: float) -> float:
-        return float(leg.legval(2.0 * t / duration - 1.0, scaled)) / duration**2
+        return float(leg.legval(2.0 * t / duration - 1.0, scaled)) / duration**order
 
     return u
 
 
-@pytest.mark.parametrize("K", [3, 6, 10])
-def test_end_condition_maps_match_integration(K):
-    rng = np.random.default_rng(K)
-    maps = end_condition_maps(K)
+@pytest.mark.parametrize(("K", "order"), [(3, 2), (6, 2), (10, 2), (5, 1), (8, 1), (6, 3), (9, 3)])
+def test_end_condition_maps_match_integration(K, order):
+    rng = np.random.default_rng(K + 10 * order)
+    maps = end_condition_maps(K, order)
+    model = cf.ChainedForm(order, 3)
     for _ in range(3):
-        z0 = rng.normal(size=6)
+        z0 = rng.normal(size=3 * order)
         a, b = rng.normal(size=K), rng.normal(size=K)
         T = float(rng.uniform(0.5, 3.0))
-        u1, u2 = _legendre_input(a, T), _legendre_input(b, T)
+        u1, u2 = _legendre_input(a, T, order), _legendre_input(b, T, order)
         sim = cf.simulate(
-            lambda t, u1=u1, u2=u2: np.array([u1(t), u2(t)]), z0, [0.0, T], t_span=(0.0, T)
+            lambda t, u1=u1, u2=u2: np.array([u1(t), u2(t)]),
+            z0,
+            [0.0, T],
+            t_span=(0.0, T),
+            model=model,
         )
         # Integration at rtol 1e-11 / atol 1e-12 over O(1) states: agreement to ~1e-11.
         np.testing.assert_allclose(end_state(maps, z0, a, b, T), sim.final_state, atol=1e-10)
@@ -58,16 +64,42 @@ def test_end_condition_maps_match_integration(K):
 
 def test_moments_have_the_closed_forms():
     maps = end_condition_maps(8)
+    alpha, nu, mu = maps.moments[1, 0], maps.moments[1, 1], maps.moments[0, 1]
+    M, N = maps.bilinear[0], maps.bilinear[1]
     # alpha = (1/2, -sqrt(3)/6, 0...), mu = (1/2, sqrt(3)/6, 0...), nu = (1/6, 0, -sqrt(5)/30, 0...)
-    np.testing.assert_allclose(maps.alpha[:2], [0.5, -math.sqrt(3) / 6], rtol=1e-15)
-    np.testing.assert_allclose(maps.mu[:2], [0.5, math.sqrt(3) / 6], rtol=1e-15)
-    np.testing.assert_allclose(maps.nu[[0, 2]], [1 / 6, -math.sqrt(5) / 30], rtol=1e-14)
-    assert np.all(maps.alpha[2:] == 0) and np.all(maps.mu[2:] == 0)
-    assert np.all(np.abs(maps.nu[[1, 3, 4, 5, 6, 7]]) < 1e-16)
+    np.testing.assert_allclose(alpha[:2], [0.5, -math.sqrt(3) / 6], rtol=1e-15)
+    np.testing.assert_allclose(mu[:2], [0.5, math.sqrt(3) / 6], rtol=1e-15)
+    np.testing.assert_allclose(nu[[0, 2]], [1 / 6, -math.sqrt(5) / 30], rtol=1e-14)
+    assert np.all(alpha[2:] == 0) and np.all(mu[2:] == 0)
+    assert np.all(np.abs(nu[[1, 3, 4, 5, 6, 7]]) < 1e-16)
+    np.testing.assert_array_equal(maps.moments[0, 0], np.eye(8)[0])
     # psi_j has Legendre degree j + 2, so M and N are banded (|j - k| <= 2 and <= 3).
-    j, k = np.indices(maps.M.shape)
-    assert np.all(np.abs(maps.M[np.abs(j - k) > 2]) < 1e-16)
-    assert np.all(np.abs(maps.N[np.abs(j - k) > 3]) < 1e-16)
+    j, k = np.indices(M.shape)
+    assert np.all(np.abs(M[np.abs(j - k) > 2]) < 1e-16)
+    assert np.all(np.abs(N[np.abs(j - k) > 3]) < 1e-16)
+
+
+@pytest.mark.parametrize("order", [1, 2, 3, 4])
+def test_moments_of_any_order_vanish_beyond_the_weight_degree(order):
+    """``moments[p, e, i] = int (1-s)^p/p! s^e/e! phi_i`` is zero for ``i > p + e`` (degree of
+    the weight), ``moments[p, 0, p]`` (the pivot of the triangular solve) is not, and the
+    rest agree with quadrature of the defining integral (to 1e-13, quad's accuracy)."""
+    K = 9
+    maps = end_condition_maps(K, order)
+    for p in range(order):
+        assert abs(maps.moments[p, 0, p]) > 1e-3
+        for e in range(order):
+            assert np.all(np.abs(maps.moments[p, e, p + e + 1 :]) < 1e-15)
+            for i in range(min(K, p + e + 1)):
+                c = np.zeros(K)
+                c[i] = math.sqrt(2 * i + 1)
+
+                def integrand(s, p=p, e=e, c=c):
+                    weight = (1 - s) ** p / math.factorial(p) * s**e / math.factorial(e)
+                    return weight * leg.legval(2 * s - 1, c)
+
+                val, _ = quad(integrand, 0.0, 1.0, epsabs=1e-14)
+                assert maps.moments[p, e, i] == pytest.approx(val, abs=1e-13)
 
 
 @pytest.mark.parametrize("K", [4, 8, 12])
@@ -141,10 +173,11 @@ def test_kkt_conditions_hold_at_the_solution():
     np.testing.assert_allclose(problem.residuals(y), 0.0, atol=1e-11)
 
 
-def test_zero_motion_gives_zero_inputs():
+def test_zero_motion_gives_an_empty_plan():
     p = cf.plan([1.0, 2.0, 3.0], [1.0, 2.0, 3.0], method="min_energy")
-    assert p.energy() == pytest.approx(0.0, abs=1e-20)
-    np.testing.assert_allclose(p.final_state, [1, 2, 3, 0, 0, 0], atol=1e-14)
+    assert p.segments == () and p.energy() == 0.0
+    np.testing.assert_array_equal(p.final_state, [1, 2, 3, 0, 0, 0])
+    assert p.meta["method"] == "min_energy" and p.meta["certified"] is True
 
 
 def test_moving_start_and_goal_land_exactly():
@@ -369,8 +402,17 @@ def test_failed_certification_falls_back_to_the_full_search(monkeypatch):
         assert q.meta["energy"] == pytest.approx(p.meta["energy"], rel=1e-9)
 
 
-def test_fast_end_state_is_the_flow_bit_for_bit():
-    """The planner's end check evaluates exactly what PolynomialSegment.flow computes."""
+def test_end_state_is_the_flow_at_the_end_time():
+    """A polynomial segment's end state (what a plan reports and the planner checks) is its
+    flow at tau = T, to rounding, on every Python version.
+
+    Both sum the same terms, in different orders (and Python >= 3.12's builtin ``sum`` is
+    compensated), so they may differ by rounding only: at most (number of terms) * eps *
+    sum(|terms|) for each state. Every term is a product of coefficients, start values,
+    powers of T and positive integration constants, so the flow of the segment with
+    absolute coefficients from the absolute start bounds sum(|terms|); 1e-12 (4500 eps)
+    covers the few hundred terms of the largest segments here.
+    """
     rng = np.random.default_rng(3)
     for k1, k2 in [(1, 1), (4, 8), (8, 8), (12, 3), (12, 12)]:
         for _ in range(20):
@@ -382,4 +424,15 @@ def test_fast_end_state_is_the_flow_bit_for_bit():
             )
             z0 = rng.normal(size=6) * 3.0
             flow = seg.flow(z0, np.array([seg.duration]))[0]
-            np.testing.assert_array_equal(me_module._segment_end(seg, z0), flow)
+            magnitude = cf.PolynomialSegment(0.0, seg.duration, np.abs(seg.u1), np.abs(seg.u2))
+            bound = magnitude.flow(np.abs(z0), np.array([seg.duration]))[0]
+            error = np.abs(seg.end_state(z0) - flow)
+            assert np.all(error <= 1e-12 * bound), (error / bound).max()
+
+
+def test_public_function_is_the_registered_method():
+    direct = min_energy(PAPER_START, (0, 0, 0), total_duration=4.0)
+    via = cf.plan(PAPER_START, (0, 0, 0), method="min_energy", total_duration=4.0)
+    assert direct.meta == via.meta and direct.model == cf.SECOND_ORDER
+    with pytest.raises(TypeError, match="unknown option"):
+        min_energy(PAPER_START, (0, 0, 0), horizon=3.0)

@@ -1,7 +1,9 @@
-"""The optimal-control baseline (method "ocp"): exact RK4, goals, warm starts, failures."""
+"""The optimal-control baseline (method "ocp") on the paper's system: exact transcription,
+goals, warm starts, failures. Other models: tests/test_ocp_models.py."""
 
 from __future__ import annotations
 
+import importlib.util
 import math
 
 import numpy as np
@@ -11,7 +13,7 @@ from hypothesis import strategies as st
 
 import chainedform as cf
 from chainedform.errors import SolverError
-from chainedform.planners._ocp_transcription import rk4_step
+from chainedform.planners._ocp_flow import constant_input_flow
 
 PAPER_START = (3.0, 0.5, 1.0)
 PAPER_GOAL = (0.0, 0.0, 0.0)
@@ -22,10 +24,29 @@ IPOPT_ENERGY_N400 = 3.8690279612156
 # The local minimum reached from the paper's own plan as the initial guess (MATH.md: about 8.21).
 IPOPT_ENERGY_FROM_PAPER_PLAN = 8.2185000861
 
+needs_casadi = pytest.mark.skipif(
+    importlib.util.find_spec("casadi") is None,
+    reason="needs CasADi: pip install 'chainedform[ocp]'",
+)
 
-def test_rk4_is_exact_for_constant_inputs() -> None:
-    # The flow under constant inputs is the degree-4 Taylor polynomial of an affine system with a
-    # nilpotent matrix, which one RK4 step reproduces: agreement to rounding (1e-12 relative).
+
+def _rk4_step(x: np.ndarray, u: np.ndarray, h: float) -> np.ndarray:
+    """One classical RK4 step of the paper's system."""
+
+    def f(z: np.ndarray) -> np.ndarray:
+        return np.array([z[3], z[4], z[5], u[0], u[1], z[1] * u[0]])
+
+    k1 = f(x)
+    k2 = f(x + 0.5 * h * k1)
+    k3 = f(x + 0.5 * h * k2)
+    k4 = f(x + h * k3)
+    return np.asarray(x + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4))
+
+
+def test_transcription_step_is_the_exact_flow_and_rk4_on_the_paper_system() -> None:
+    # Under constant inputs the flow is a polynomial of degree 4 in the step (an affine system
+    # with a nilpotent matrix), which one RK4 step also reproduces: all three agree to rounding
+    # (1e-12 relative).
     rng = np.random.default_rng(4)
     for _ in range(50):
         z0 = rng.normal(size=6) * 3
@@ -33,11 +54,14 @@ def test_rk4_is_exact_for_constant_inputs() -> None:
         h = float(rng.uniform(0.01, 3.0))
         exact = cf.PolynomialSegment.constant(0.0, h, u).flow(z0, np.array([h]))[0]
         scale = max(1.0, float(np.max(np.abs(exact))))
-        assert np.max(np.abs(rk4_step(z0, u, h) - exact)) <= 1e-12 * scale
+        step = np.array(constant_input_flow(cf.SECOND_ORDER, list(z0), u[0], u[1], h))
+        assert np.max(np.abs(step - exact)) <= 1e-12 * scale
+        assert np.max(np.abs(_rk4_step(z0, u, h) - exact)) <= 1e-12 * scale
 
 
 @pytest.fixture(scope="module")
 def paper_ocp() -> cf.Plan:
+    pytest.importorskip("casadi", reason="needs CasADi: pip install 'chainedform[ocp]'")
     plan: cf.Plan = cf.plan(PAPER_START, PAPER_GOAL, method="ocp", total_duration=4.0)
     return plan
 
@@ -59,6 +83,7 @@ def test_paper_example_cold_start(paper_ocp: cf.Plan) -> None:
     assert plan.energy() < cf.paper_example().energy() / 30
 
 
+@needs_casadi
 def test_finer_grid_lowers_the_optimum() -> None:
     # Piecewise constants on 400 intervals contain those on 100, so the optimum cannot rise.
     fine = cf.plan(PAPER_START, PAPER_GOAL, method="ocp", total_duration=4.0, n_intervals=400)
@@ -66,6 +91,7 @@ def test_finer_grid_lowers_the_optimum() -> None:
     assert fine.energy() < IPOPT_ENERGY_N100
 
 
+@needs_casadi
 def test_min_energy_planner_within_one_percent_of_ipopt() -> None:
     # The stored value is recomputed here by the baseline (N = 400) before it is used.
     ref = cf.plan(PAPER_START, PAPER_GOAL, method="ocp", total_duration=4.0, n_intervals=400)
@@ -92,6 +118,7 @@ def test_warm_start_from_the_paper_plan(paper_ocp: cf.Plan) -> None:
     assert again.meta is not None and again.meta["ipopt_iterations"] <= 5
 
 
+@needs_casadi
 def test_warm_start_is_time_scaled() -> None:
     # A 2 s copy of the 4 s optimum (exact time scaling: u -> 4 u(2 t)) is a perfect guess for
     # T = 2, whose optimum is 8 times the energy (energy scales as T**-3 at fixed end points).
@@ -103,6 +130,7 @@ def test_warm_start_is_time_scaled() -> None:
     assert four.meta is not None and four.meta["ipopt_iterations"] <= 5
 
 
+@needs_casadi
 def test_failure_raises() -> None:
     with pytest.raises(SolverError, match="IPOPT did not converge"):
         cf.plan(
@@ -124,6 +152,7 @@ def test_failure_raises() -> None:
         )
 
 
+@needs_casadi
 def test_minimum_time_under_bounds() -> None:
     bounds = (5.0, 5.0)
     plan = cf.plan(PAPER_START, PAPER_GOAL, method="ocp", objective="time", max_input=bounds)
@@ -140,6 +169,7 @@ def test_minimum_time_under_bounds() -> None:
     assert fast.duration == pytest.approx(plan.duration / 2, rel=1e-6)
 
 
+@needs_casadi
 def test_energy_with_input_bounds() -> None:
     free = cf.plan(PAPER_START, PAPER_GOAL, method="ocp", total_duration=4.0, n_intervals=40)
     cap = 0.8 * float(np.max(free.peak_inputs()))
@@ -157,6 +187,7 @@ def test_energy_with_input_bounds() -> None:
     assert np.max(np.abs(bounded.final_state)) < 1e-10
 
 
+@needs_casadi
 @settings(max_examples=6, deadline=None)
 @given(
     st.lists(st.floats(-2, 2), min_size=6, max_size=6),
@@ -167,6 +198,9 @@ def test_random_problems_land_on_the_goal(start: list[float], goal: list[float],
     # Any start state (moving), an equilibrium goal; short grids keep this fast.
     plan = cf.plan(start, goal, method="ocp", total_duration=T, n_intervals=30)
     target = np.array([*goal, 0.0, 0.0, 0.0])
+    if np.array_equal(start, target):  # nothing to do: an empty plan
+        assert plan.segments == () and np.array_equal(plan.final_state, target)
+        return
     assert np.max(np.abs(plan.final_state - target)) < 1e-8
     sim = cf.simulate(plan, t_eval=plan.breakpoints)
     assert sim.final_error is not None and sim.final_error < 1e-8
@@ -212,6 +246,7 @@ def test_bad_states() -> None:
         cf.plan(PAPER_START, [0.0, np.nan, 0.0], method="ocp", total_duration=1.0)
 
 
+@needs_casadi
 def test_pure_xi3_move_from_the_degenerate_cold_start() -> None:
     # Straight-line states with xi2 = 0 and zero inputs make xi3 insensitive to first order;
     # the baseline retries from a lifted xi2 and lands (found by hypothesis).

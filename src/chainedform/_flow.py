@@ -24,6 +24,7 @@ from .model import ChainedForm
 __all__ = [
     "InputPiece",
     "chain_coefficients",
+    "chain_end",
     "pieces_energy",
     "pieces_flow",
     "pieces_inputs",
@@ -49,6 +50,37 @@ class InputPiece:
     u1: qp.Coeffs
     u2: qp.Coeffs
     w: float
+
+
+def _state_coefficients(
+    model: ChainedForm,
+    z0: np.ndarray,
+    u1: qp.Coeffs,
+    u2: qp.Coeffs,
+    h: np.ndarray,
+    w: float,
+) -> list[qp.Coeffs]:
+    """Coefficients of every state on one piece, in the model's state order (unpadded)."""
+    n, k = model.length, model.order
+    lead = z0.shape[:-1]
+    coords: list[list[qp.Coeffs]] = []
+    for i in range(n):
+        if i == 0:
+            top = u1
+        elif i == 1:
+            top = u2
+        else:
+            top = qp.multiply(coords[i - 1][0], u1)
+        derivs: list[qp.Coeffs] = [top] * (k + 1)
+        for d in range(k - 1, -1, -1):
+            c = qp.scale(qp.integrate(derivs[d + 1], w), h)
+            if c.shape[:-2] != lead:
+                c = np.broadcast_to(c, (*np.broadcast_shapes(c.shape[:-2], lead), *c.shape[-2:]))
+                c = c.copy()
+            c[..., 0, (c.shape[-1] - 1) // 2] += z0[..., d * n + i]
+            derivs[d] = c
+        coords.append(derivs[:k])
+    return [coords[i][d] for d in range(k) for i in range(n)]
 
 
 def chain_coefficients(
@@ -78,26 +110,8 @@ def chain_coefficients(
     ndarray, shape (..., n_states, M', F')
         Coefficients of each state in ``x``, in the model's state order.
     """
-    z0 = np.asarray(z0, dtype=np.float64)
-    h = np.asarray(duration, dtype=np.float64)
-    n, k = model.length, model.order
-    coords: list[list[qp.Coeffs]] = []
-    for i in range(n):
-        if i == 0:
-            top = u1
-        elif i == 1:
-            top = u2
-        else:
-            top = qp.multiply(coords[i - 1][0], u1)
-        derivs: list[qp.Coeffs] = [top] * (k + 1)
-        for d in range(k - 1, -1, -1):
-            c = qp.scale(qp.integrate(derivs[d + 1], w), h)
-            lead = np.broadcast_shapes(c.shape[:-2], z0.shape[:-1])
-            c = np.broadcast_to(c, (*lead, *c.shape[-2:])).copy()
-            c[..., 0, (c.shape[-1] - 1) // 2] += z0[..., d * n + i]
-            derivs[d] = c
-        coords.append(derivs[:k])
-    states = [coords[i][d] for d in range(k) for i in range(n)]
+    z = np.asarray(z0, dtype=np.float64)
+    states = _state_coefficients(model, z, u1, u2, np.asarray(duration, dtype=np.float64), w)
     n_powers = max(c.shape[-2] for c in states)
     n_freqs = max(c.shape[-1] for c in states)
     lead = np.broadcast_shapes(*(c.shape[:-2] for c in states))
@@ -106,6 +120,14 @@ def chain_coefficients(
     for idx, c in enumerate(states):
         out[..., idx, :, :] = qp.pad_to(c, n_powers, n_freqs)
     return out
+
+
+def chain_end(
+    model: ChainedForm, z0: np.ndarray, u1: qp.Coeffs, u2: qp.Coeffs, duration: float, w: float
+) -> FloatArray:
+    """States at the end of one piece (``x = 1``), shape ``(..., n_states)``."""
+    states = _state_coefficients(model, z0, u1, u2, np.asarray(duration, dtype=np.float64), w)
+    return np.stack([qp.at_one(c, w) for c in states], axis=-1)
 
 
 def pieces_flow(
@@ -145,8 +167,7 @@ def pieces_end(pieces: Sequence[InputPiece], model: ChainedForm, z0: ArrayLike) 
     """Exact state at the end of the last piece, shape ``(n_states,)``."""
     z = np.asarray(z0, dtype=np.float64)
     for piece in pieces:
-        coeffs = chain_coefficients(model, z, piece.u1, piece.u2, piece.duration, piece.w)
-        z = qp.at_one(coeffs, piece.w)
+        z = chain_end(model, z, piece.u1, piece.u2, piece.duration, piece.w)
     return z
 
 

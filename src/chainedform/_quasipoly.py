@@ -56,6 +56,8 @@ def multiply(a: Coeffs, b: Coeffs) -> Coeffs:
     """Coefficients of the product ``f_a f_b`` (shape ``(..., Ma + Mb - 1, Fa + Fb - 1)``)."""
     ma, fa = a.shape[-2:]
     mb, fb = b.shape[-2:]
+    if fa == 1 and fb == 1 and a.ndim == 2 and b.ndim == 2:  # two polynomials
+        return np.convolve(a[:, 0], b[:, 0])[:, None]
     if ma * fa > mb * fb:
         a, b, ma, fa, mb, fb = b, a, mb, fb, ma, fa
     lead = np.broadcast_shapes(a.shape[:-2], b.shape[:-2])

@@ -1,16 +1,15 @@
 """The KKT multi-start solver of the reduced minimum-energy problem (:mod:`._reduced`).
 
-With the maps of :mod:`._legendre`, the end conditions on ``xi1, xi1', xi2, xi2'``
-fix the first two coefficients of each input (``alpha`` and ``e_0`` only touch
-indices 0 and 1). What remains is, in the free coefficients
-``y = (a_2.., b_2..)`` of dimension ``n = 2 (K - 2)``::
+For a chain of order ``k`` and length 3 the end conditions on ``xi1``, ``xi2`` and
+their derivatives fix the first ``k`` coefficients of each input. What remains is,
+in the free coefficients ``y = (a_k.., b_k..)`` of dimension ``n = 2 (K - k)``::
 
     minimise   |y|**2 + offset
-    subject to c_i(y) = y^T Q_i y + 2 f_i^T y + kappa_i = 0,   i = 1, 2  (xi3, xi3')
+    subject to c_i(y) = y^T Q_i y + 2 f_i^T y + kappa_i = 0,   i = 0..k-1  (T**i xi3^(i))
 
 with ``Q_i`` symmetric and indefinite (only the ``a``-``b`` blocks are non-zero).
 KKT points solve ``H(lam) y + f(lam) = 0`` and ``c(y) = 0`` with
-``H(lam) = I + sum lam_i Q_i`` and ``f(lam) = sum lam_i f_i``: ``n + 2``
+``H(lam) = I + sum lam_i Q_i`` and ``f(lam) = sum lam_i f_i``: ``n + k``
 equations in ``(y, lam)``. The Lagrangian dual (``max_lam min_y``) has a gap
 on many problems (e.g. the paper's example: bound 3.605, optimum 3.869),
 so the solver runs Newton's method on the KKT system from a fixed,
@@ -54,9 +53,9 @@ _ADJUGATE_SIGNS = np.array([[1.0, -1.0], [-1.0, 1.0]])
 
 
 def _derived(Q: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """``[Q_1 | Q_2]`` (n, 2n) and the blocks ``B_i`` flattened (2, m*m).
+    """``[Q_0 | Q_1 | ...]`` (n, k n) and the blocks ``B_i`` flattened (k, m*m).
 
-    ``B = lam_1 B_1 + lam_2 B_2`` (one product ``lam @ B_flat``) is the lower-left
+    ``B = sum lam_i B_i`` (one product ``lam @ B_flat``) is the lower-left
     block of ``H(lam)``.
     """
     hit = _DERIVED.get(id(Q))
@@ -64,8 +63,8 @@ def _derived(Q: FloatArray) -> tuple[FloatArray, FloatArray]:
         return hit[1]
     m = Q.shape[1] // 2
     out = (
-        np.concatenate([Q[0], Q[1]], axis=1),
-        np.stack([Q[0, m:, :m].ravel(), Q[1, m:, :m].ravel()]),
+        np.concatenate(list(Q), axis=1),
+        np.stack([Qi[m:, :m].ravel() for Qi in Q]),
     )
     if len(_DERIVED) >= 32:
         _DERIVED.clear()
@@ -81,9 +80,9 @@ class KKTResult:
     ----------
     y : ndarray, shape (n,)
         Free coefficients of the best feasible KKT point.
-    multipliers : ndarray, shape (2,)
+    multipliers : ndarray, shape (k,)
     objective : float
-        ``|y|**2 + offset`` (energy times ``T**3``).
+        ``|y|**2 + offset`` (energy times ``T**(2k - 1)``).
     n_starts, n_converged : int
         Starts tried and starts that reached a KKT point.
     iterations : int
@@ -130,11 +129,26 @@ def _solve_h(B: FloatArray, rhs: FloatArray) -> FloatArray:
     return np.concatenate([p, v - B @ p], axis=1)
 
 
+def _schur_solve(G: FloatArray, rhs: FloatArray) -> FloatArray:
+    """Batched ``G x = rhs`` for small ``G`` (S, k, k): division, the 2 x 2 adjugate, or LU.
+
+    Singular systems give non-finite rows (dropped by the caller).
+    """
+    k = G.shape[1]
+    if k == 1:
+        return np.asarray(rhs / G[:, :, 0], dtype=np.float64)
+    if k == 2:
+        det = G[:, 0, 0] * G[:, 1, 1] - G[:, 0, 1] * G[:, 1, 0]
+        adj = G[:, ::-1, ::-1] * _ADJUGATE_SIGNS
+        return np.asarray((adj @ rhs[:, :, None])[:, :, 0] / det[:, None], dtype=np.float64)
+    return _solve_batch(G, rhs[:, :, None])[:, :, 0]
+
+
 def stationary_point(problem: ReducedProblem, lam: ArrayLike) -> FloatArray:
-    """``y = -H(lam)^-1 f(lam)`` for multipliers ``lam`` (S, 2); zero where ``H`` is singular."""
+    """``y = -H(lam)^-1 f(lam)`` for multipliers ``lam`` (S, k); zero where ``H`` is singular."""
     lam = np.asarray(lam, dtype=np.float64)
     m = problem.n_free // 2
-    B = lam[:, 0, None, None] * problem.Q[0, m:, :m] + lam[:, 1, None, None] * problem.Q[1, m:, :m]
+    B = (lam @ _derived(problem.Q)[1]).reshape(-1, m, m)
     with np.errstate(all="ignore"):
         y = -_solve_h(B, (lam @ problem.f)[..., None])[..., 0]
     y[~np.all(np.isfinite(y), axis=1)] = 0.0
@@ -154,14 +168,14 @@ def solve_kkt(
 
     Each step solves ``[[H, W], [W^T, 0]] (dy, dlam) = -(H y + f, c / 2)``
     (``W`` has columns ``Q_i y + f_i``) through the block structure of
-    ``H = [[I, B^T], [B, I]]``: one ``(K - 2)``-square solve with three
-    right-hand sides and a 2 x 2 Schur complement. Converged starts are frozen;
-    every array keeps the batch shape (no per-iteration compaction).
+    ``H = [[I, B^T], [B, I]]``: one ``(K - k)``-square solve with ``k + 1``
+    right-hand sides and a ``k x k`` Schur complement. Converged starts leave the
+    working set.
 
     Parameters
     ----------
     problem : ReducedProblem
-    starts : array_like, shape (S, 2)
+    starts : array_like, shape (S, k)
         Initial multipliers.
     y_starts : array_like, shape (S, n), optional
         Initial free coefficients; default ``-H(lam)^-1 f(lam)``.
@@ -182,7 +196,8 @@ def solve_kkt(
     n = problem.n_free
     m = n // 2
     Q, f = problem.Q, problem.f
-    # One (n, 2n) product gives both Q_i y, one (2, m*m) product the blocks B.
+    n_con = problem.n_constraints
+    # One (n, k n) product gives every Q_i y, one (k, m*m) product the blocks B.
     Qcat, Bflat = _derived(Q)
     eye = np.eye(m)
     kappa_half = 0.5 * problem.kappa
@@ -201,7 +216,7 @@ def solve_kkt(
             S = lam.shape[0]
             if S == 0:
                 break
-            W = (y @ Qcat).reshape(S, 2, n) + f  # rows Q_i y + f_i
+            W = (y @ Qcat).reshape(S, n_con, n) + f  # rows Q_i y + f_i
             r = y + (lam[:, None, :] @ W)[:, 0]
             # c_i / 2 = (y.(Q_i y + 2 f_i) + kappa_i) / 2, halved: the KKT matrix is symmetric.
             c = 0.5 * ((W + f) @ y[:, :, None])[:, :, 0] + kappa_half
@@ -225,18 +240,16 @@ def solve_kkt(
             B = (lam @ Bflat).reshape(S, m, m)
             Bt = B.transpose(0, 2, 1)
             A = eye - Bt @ B
-            R = np.concatenate([W, r[:, None, :]], axis=1).transpose(0, 2, 1)  # (S, n, 3)
+            R = np.concatenate([W, r[:, None, :]], axis=1).transpose(0, 2, 1)  # (S, n, k + 1)
             u, v = R[:, :m], R[:, m:]
             p = _solve_batch(A, u - Bt @ v)
-            X = np.concatenate([p, v - B @ p], axis=1)  # H^-1 [w0, w1, r]
-            G = W @ X  # (S, 2, 3): W^T H^-1 [W, r]
-            # dlam = S2^-1 (c/2 - W^T H^-1 r) with S2 = G[:, :, :2] by its adjugate.
-            det = G[:, 0, 0] * G[:, 1, 1] - G[:, 0, 1] * G[:, 1, 0]
-            adj = G[:, ::-1, 1::-1] * _ADJUGATE_SIGNS
-            d = (adj @ (c - G[:, :, 2])[:, :, None])[:, :, 0] / det[:, None]
-            y = y - X[:, :, 2] - (X[:, :, :2] @ d[:, :, None])[:, :, 0]
+            X = np.concatenate([p, v - B @ p], axis=1)  # H^-1 [w_0, .., w_{k-1}, r]
+            G = W @ X  # (S, k, k + 1): W^T H^-1 [W, r]
+            # dlam = S^-1 (c/2 - W^T H^-1 r) with the Schur complement S = G[:, :, :k].
+            d = _schur_solve(G[:, :, :n_con], c - G[:, :, n_con])
+            y = y - X[:, :, n_con] - (X[:, :, :n_con] @ d[:, :, None])[:, :, 0]
             lam = lam + d
-            ok = np.isfinite(d[:, 0] + d[:, 1]) & (np.square(y).sum(axis=1) <= bound)
+            ok = np.isfinite(d.sum(axis=1)) & (np.square(y).sum(axis=1) <= bound)
             if not ok.all():
                 y, lam = y[ok], lam[ok]
     if n_converged == 0:
@@ -268,7 +281,7 @@ def certificate_margin(problem: ReducedProblem, lam: ArrayLike) -> float:
     """
     lam = np.asarray(lam, dtype=np.float64)
     m = problem.n_free // 2
-    B = lam[0] * problem.Q[0, m:, :m] + lam[1] * problem.Q[1, m:, :m]
+    B = (lam @ _derived(problem.Q)[1]).reshape(m, m)
     return 1.0 - float(np.sqrt(max(0.0, float(np.linalg.eigvalsh(B.T @ B)[-1]))))
 
 
@@ -276,7 +289,7 @@ def kkt_residual(problem: ReducedProblem, y: ArrayLike, lam: ArrayLike) -> float
     """``max abs`` of the KKT residuals ``(H(lam) y + f(lam), c(y))`` at one point."""
     y = np.asarray(y, dtype=np.float64)
     lam = np.asarray(lam, dtype=np.float64)
-    W = np.einsum("ijk,k->ij", problem.Q, y) + problem.f  # (2, n)
+    W = np.einsum("ijk,k->ij", problem.Q, y) + problem.f  # (k, n)
     stationarity = y + lam @ W
     return float(max(np.max(np.abs(stationarity)), np.max(np.abs(problem.residuals(y)))))
 
@@ -291,10 +304,11 @@ def polish(problem: ReducedProblem, result: KKTResult, *, n_steps: int = 3) -> K
     n = y.size
     Q, f, kappa = problem.Q, problem.f, problem.kappa
     Qcat = _derived(Q)[0]
-    J = np.zeros((n + 2, n + 2))
+    n_con = problem.n_constraints
+    J = np.zeros((n + n_con, n + n_con))
 
     def residual(y: FloatArray, lam: FloatArray) -> tuple[FloatArray, FloatArray, float]:
-        W = (y @ Qcat).reshape(2, n) + f
+        W = (y @ Qcat).reshape(n_con, n) + f
         F = np.concatenate([y + lam @ W, 0.5 * ((W + f) @ y + kappa)])
         # The metric of kkt_residual: c itself, not c / 2.
         return W, F, max(float(np.abs(F[:n]).max()), 2.0 * float(np.abs(F[n:]).max()))
@@ -304,7 +318,7 @@ def polish(problem: ReducedProblem, result: KKTResult, *, n_steps: int = 3) -> K
     for _ in range(n_steps):
         if best <= floor:
             break
-        J[:n, :n] = np.eye(n) + lam[0] * Q[0] + lam[1] * Q[1]
+        J[:n, :n] = np.eye(n) + (lam @ Q.reshape(n_con, n * n)).reshape(n, n)
         J[:n, n:] = W.T
         J[n:, :n] = W
         try:

@@ -1,13 +1,17 @@
 """Deterministic starting points of the KKT multi-start (see :mod:`._bilinear`).
 
-Three families, all independent of any randomness:
+The multipliers ``lam`` live in ``R^k`` (one per end condition on ``xi3`` and its
+derivatives, ``k`` the chain's order). Three families, all deterministic:
 
-1. multiplier starts on a polar grid, each with ``y = -H(lam)^-1 f(lam)``;
-2. boundary starts: at equally spaced angles, ``lam`` where ``H(lam)`` first turns
+1. multiplier starts on a polar grid (``k = 2``: 5 radii x 16 angles; other orders:
+   the same radii relative to the boundary below, along fixed directions), each with
+   ``y = -H(lam)^-1 f(lam)``;
+2. boundary starts: along fixed directions, ``lam`` where ``H(lam)`` first turns
    singular and ``y`` along its null vector;
-3. the same at the *dual angles*, where the boundary normal is antiparallel to
-   ``kappa`` (exact KKT points, certified global, when ``f = 0``); :func:`dual_starts`
-   gives these alone (the planner's first stage).
+3. the same at the *dual directions*, where the boundary normal is antiparallel to
+   ``kappa``, i.e. the point of the convex region ``H(lam) >= 0`` that maximises
+   ``kappa . lam`` (exact KKT points, certified global, when ``f = 0``);
+   :func:`dual_starts` gives these alone (the planner's first stage).
 """
 
 from __future__ import annotations
@@ -20,14 +24,23 @@ from numpy.typing import ArrayLike
 from .._validation import FloatArray
 from ._bilinear import ReducedProblem, stationary_point
 from ._legendre import EndConditionMaps
+from ._reduced import constraint_blocks
 
 __all__ = [
     "DEFAULT_STARTS",
     "FALLBACK_STARTS",
     "boundary_starts",
     "dual_starts",
+    "multiplier_starts",
     "start_points",
 ]
+
+_DEFAULT_RADII = (15.0, 40.0, 100.0, 250.0, 600.0)
+_FALLBACK_RADII = (3.0, 10.0, 30.0, 90.0, 270.0, 810.0, 2400.0)
+
+#: Least boundary radius of order 2 (``1 / max sigma_1``, about 70.4 for every basis size):
+#: the radii above are relative to it for the other orders.
+_ORDER2_BOUNDARY = 70.4
 
 
 def _polar_starts(radii: tuple[float, ...], n_angles: int) -> FloatArray:
@@ -38,42 +51,58 @@ def _polar_starts(radii: tuple[float, ...], n_angles: int) -> FloatArray:
     return out
 
 
-#: Multiplier starts: the origin and a polar grid (5 radii x 16 angles). The multipliers
-#: are dimensionless in the scaled coefficients; optima of the benchmark problems lie at
-#: radii of about 5 to 600.
-DEFAULT_STARTS = _polar_starts((15.0, 40.0, 100.0, 250.0, 600.0), 16)
+#: Multiplier starts of order 2: the origin and a polar grid (5 radii x 16 angles). The
+#: multipliers are dimensionless in the scaled coefficients; optima of the benchmark
+#: problems lie at radii of about 5 to 600.
+DEFAULT_STARTS = _polar_starts(_DEFAULT_RADII, 16)
 
 #: A denser and wider grid, tried (with more iterations) only when no default start converges.
-FALLBACK_STARTS = _polar_starts((3.0, 10.0, 30.0, 90.0, 270.0, 810.0, 2400.0), 24)
+FALLBACK_STARTS = _polar_starts(_FALLBACK_RADII, 24)
+
+
+@lru_cache(maxsize=16)
+def _directions(k: int, count: int) -> FloatArray:
+    """Unit directions in ``R^k``: ``+-1`` (k = 1), ``count`` equal angles (k = 2), or
+    ``count`` fixed pseudo-random directions in ``+-`` pairs (k >= 3, seed 0)."""
+    if k == 1:
+        out = np.array([[1.0], [-1.0]])
+    elif k == 2:
+        t = np.linspace(0.0, 2.0 * np.pi, count, endpoint=False)
+        out = np.stack([np.cos(t), np.sin(t)], axis=1)
+    else:
+        d = np.random.default_rng(0).normal(size=(max(count // 2, 1), k))
+        d /= np.linalg.norm(d, axis=1, keepdims=True)
+        out = np.concatenate([d, -d])
+    out.setflags(write=False)
+    return out
 
 
 def _boundary_at(
-    maps: EndConditionMaps, angles: FloatArray
+    maps: EndConditionMaps, directions: FloatArray
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Boundary multipliers, unit null vectors and curvatures at ``angles`` (shape (A,)).
+    """Boundary multipliers, unit null vectors and curvatures along ``directions`` (A, k).
 
-    For ``lam = rho (cos t, sin t)`` the lower-left block of ``H`` is ``rho G_t`` with
-    ``G_t = (cos t N + sin t M)[2:, 2:] / 2``; ``H`` first turns singular at
-    ``rho = 1 / sigma_1(G_t)``, with null vector ``(v_1, -u_1) / sqrt(2)`` from the
+    For ``lam = rho d`` the lower-left block of ``H`` is ``rho G_d`` with
+    ``G_d = sum_i d_i B_i`` (``B_i = Q_i[m:, :m]``); ``H`` first turns singular at
+    ``rho = 1 / sigma_1(G_d)``, with null vector ``(v_1, -u_1) / sqrt(2)`` from the
     leading singular pair. The curvature is ``q_i = null^T Q_i null``; it is normal
     to the boundary of the region where ``H`` is positive definite.
 
     Returns
     -------
-    lam : ndarray, shape (A, 2)
+    lam : ndarray, shape (A, k)
     null : ndarray, shape (A, n)
-    curvature : ndarray, shape (A, 2)
+    curvature : ndarray, shape (A, k)
     """
-    blocks = (0.5 * maps.N[2:, 2:], 0.5 * maps.M[2:, 2:])
-    cos, sin = np.cos(angles), np.sin(angles)
-    G = cos[:, None, None] * blocks[0] + sin[:, None, None] * blocks[1]
+    blocks = constraint_blocks(maps)
+    k, m, _ = blocks.shape
+    G = (directions @ blocks.reshape(k, m * m)).reshape(-1, m, m)
     U, sigma, Vt = np.linalg.svd(G)
-    lam = np.stack([cos, sin], axis=1) / sigma[:, :1]
+    lam = directions / sigma[:, :1]
     null = np.concatenate([Vt[:, 0, :], -U[:, :, 0]], axis=1) / np.sqrt(2.0)
-    m = blocks[0].shape[0]
-    # y^T Q_i y = y_b^T (2 blocks_i) y_a
+    # y^T Q_i y = 2 y_b^T B_i y_a
     null_a, null_b = null[:, :m], null[:, m:]
-    curvature = np.stack([2.0 * ((null_b @ b) * null_a).sum(axis=1) for b in blocks], axis=1)
+    curvature = np.stack([2.0 * ((null_b @ B) * null_a).sum(axis=1) for B in blocks], axis=1)
     return lam, null, curvature
 
 
@@ -81,15 +110,34 @@ def _boundary_at(
 def _boundary_grid(
     maps: EndConditionMaps, n_angles: int
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """Angles and :func:`_boundary_at` on a uniform grid of angles (cached per basis)."""
-    angles = np.linspace(0.0, 2.0 * np.pi, n_angles, endpoint=False)
-    out = (angles, *_boundary_at(maps, angles))
+    """Directions and :func:`_boundary_at` on a fixed set of directions (cached per basis)."""
+    directions = _directions(maps.order, n_angles)
+    out = (directions, *_boundary_at(maps, directions))
     for arr in out:
         arr.setflags(write=False)
     return out
 
 
-#: Angles of the grid on which the dual angles are bracketed.
+@lru_cache(maxsize=16)
+def multiplier_starts(maps: EndConditionMaps, fallback: bool = False) -> FloatArray:
+    """The multiplier starts of family 1 (:data:`DEFAULT_STARTS` for order 2), shape (S, k).
+
+    For other orders: the origin and, along 2 (k = 1) or 16 fixed directions, the radii of
+    order 2 relative to the boundary ``1 / sigma_1`` in that direction (scaled by 70.4, the
+    least boundary radius of order 2).
+    """
+    if maps.order == 2:
+        return FALLBACK_STARTS if fallback else DEFAULT_STARTS
+    radii = _FALLBACK_RADII if fallback else _DEFAULT_RADII
+    _, lam_b, _, _ = _boundary_grid(maps, 24 if fallback else 16)
+    pts = [np.zeros((1, maps.order))] + [lam_b * (r / _ORDER2_BOUNDARY) for r in radii]
+    out = np.concatenate(pts)
+    out.setflags(write=False)
+    return out
+
+
+#: Angles of the grid on which the dual angles are bracketed (order 2), and the number of
+#: directions searched for the dual direction of the other orders.
 _DUAL_GRID = 1440
 
 #: Dual-angle starts on the boundary and 2 % inside and outside it: when ``f`` is small but
@@ -101,14 +149,16 @@ _DUAL_RADII = (1.0, 0.98, 1.02)
 @lru_cache(maxsize=64)
 def _dual_grid(maps: EndConditionMaps) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Angles, curvatures ``q`` and the curvatures at the next angle on the dual grid."""
-    angles, _, _, q = _boundary_grid(maps, _DUAL_GRID)
+    _, _, _, q = _boundary_grid(maps, _DUAL_GRID)
+    angles = np.linspace(0.0, 2.0 * np.pi, _DUAL_GRID, endpoint=False)
     q_next = np.roll(q, -1, axis=0)
-    q_next.setflags(write=False)
+    for arr in (angles, q_next):
+        arr.setflags(write=False)
     return angles, q, q_next
 
 
 def _dual_angles(maps: EndConditionMaps, kappa: FloatArray) -> FloatArray:
-    """Angles where the boundary normal ``q`` points along ``-kappa`` (the dual optimum).
+    """Order 2: unit directions where the boundary normal ``q`` points along ``-kappa``.
 
     Sign changes of ``q x kappa`` on a fine cached grid, located by linear
     interpolation (Newton on the KKT system does the rest).
@@ -119,7 +169,39 @@ def _dual_angles(maps: EndConditionMaps, kappa: FloatArray) -> FloatArray:
     hit = (np.sign(cross) != np.sign(cross_next)) & (q @ kappa < 0) & (q_next @ kappa < 0)
     f_lo, f_hi = cross[hit], cross_next[hit]
     frac = np.divide(f_lo, f_lo - f_hi, out=np.full(f_lo.shape, 0.5), where=f_lo != f_hi)
-    return np.asarray(angles[hit] + np.clip(frac, 0.0, 1.0) * (2.0 * np.pi / angles.size))
+    t = angles[hit] + np.clip(frac, 0.0, 1.0) * (2.0 * np.pi / angles.size)
+    return np.stack([np.cos(t), np.sin(t)], axis=1)
+
+
+def _tangent_basis(d: FloatArray) -> FloatArray:
+    """An orthonormal basis (k - 1, k) of the plane orthogonal to the unit vector ``d``."""
+    k = d.size
+    q, _ = np.linalg.qr(np.concatenate([d[:, None], np.eye(k)], axis=1))
+    return np.asarray(q[:, 1:k].T, dtype=np.float64)
+
+
+def _support_direction(maps: EndConditionMaps, kappa: FloatArray) -> FloatArray:
+    """Orders other than 2: the direction of the boundary point maximising ``kappa . lam``.
+
+    The region ``H(lam) >= 0`` is convex, so this support point is where the boundary
+    normal is antiparallel to ``kappa``. Order 1: the sign of ``kappa``. Higher orders:
+    the best of a fixed set of directions, refined on three shrinking local grids.
+    """
+    k = maps.order
+    if k == 1:
+        return np.array([[1.0 if kappa[0] >= 0 else -1.0]])
+    directions, lam, _, _ = _boundary_grid(maps, 2 * _DUAL_GRID)
+    best = directions[int(np.argmax(lam @ kappa))]
+    step = 2.0 / _DUAL_GRID ** (1.0 / (k - 1))
+    offsets = np.linspace(-1.0, 1.0, 5)
+    local = np.stack(np.meshgrid(*([offsets] * (k - 1)), indexing="ij"), axis=-1).reshape(-1, k - 1)
+    for _ in range(3):
+        trial = best + step * (local @ _tangent_basis(best))
+        trial /= np.linalg.norm(trial, axis=1, keepdims=True)
+        values = _boundary_at(maps, trial)[0] @ kappa
+        best = trial[int(np.argmax(values))]
+        step *= 0.4
+    return best[None, :]
 
 
 def _along_null(null: FloatArray, q: FloatArray, kappa: FloatArray) -> FloatArray:
@@ -129,19 +211,22 @@ def _along_null(null: FloatArray, q: FloatArray, kappa: FloatArray) -> FloatArra
 
 
 def dual_starts(problem: ReducedProblem, maps: EndConditionMaps) -> tuple[FloatArray, FloatArray]:
-    """The dual-angle starts of :func:`boundary_starts` alone (possibly none).
+    """The dual-direction starts of :func:`boundary_starts` alone (possibly none).
 
-    Multipliers ``r lam_d`` for ``r`` in ``_DUAL_RADII`` at every dual angle, then
+    Multipliers ``r lam_d`` for ``r`` in ``_DUAL_RADII`` at every dual direction, then
     the same again, with ``y = +t null`` and ``-t null``.
 
     Returns
     -------
-    lam : ndarray, shape (S, 2)
+    lam : ndarray, shape (S, k)
     y : ndarray, shape (S, n)
     """
-    dual = _dual_angles(maps, problem.kappa)
+    if maps.order == 2:
+        dual = _dual_angles(maps, problem.kappa)
+    else:
+        dual = _support_direction(maps, problem.kappa)
     if not dual.size:
-        return np.zeros((0, 2)), np.zeros((0, problem.n_free))
+        return np.zeros((0, maps.order)), np.zeros((0, problem.n_free))
     lam_d, null_d, q_d = _boundary_at(maps, dual)
     lam = np.concatenate([lam_d * r for r in _DUAL_RADII])
     y = np.tile(_along_null(null_d, q_d, problem.kappa), (len(_DUAL_RADII), 1))
@@ -160,16 +245,16 @@ def boundary_starts(
     for a pure ``xi3`` displacement between equilibria), ``y = -H^-1 f`` is nearly
     zero for every multiplier and Newton cannot leave it; the optimum then lies
     along a null vector of a singular ``H``. These starts put ``y = t null`` with
-    ``t = +-sqrt(max(0, -kappa . q) / |q|**2)`` at ``n_angles`` equally spaced
-    angles and at the angles where ``q`` is antiparallel to ``kappa`` (there also
-    at 0.98 and 1.02 times the boundary multiplier); for
-    ``f = 0`` the latter are KKT points (up to the interpolation of the angle),
-    and the dual bound certifies the best of them as the global minimum.
-    ``dual`` passes the result of :func:`dual_starts` when it is already at hand.
+    ``t = +-sqrt(max(0, -kappa . q) / |q|**2)`` along ``n_angles`` fixed directions
+    (order 1: the two of the line) and at the dual directions (there also at 0.98 and
+    1.02 times the boundary multiplier); for ``f = 0`` the latter are KKT points (up to
+    the interpolation of the direction), and the dual bound certifies the best of them
+    as the global minimum. ``dual`` passes the result of :func:`dual_starts` when it is
+    already at hand.
 
     Returns
     -------
-    lam : ndarray, shape (S, 2)
+    lam : ndarray, shape (S, k)
     y : ndarray, shape (S, n)
     """
     _, lam_g, null_g, q_g = _boundary_grid(maps, n_angles)
@@ -184,18 +269,19 @@ def boundary_starts(
 def start_points(
     problem: ReducedProblem,
     maps: EndConditionMaps,
-    lam: ArrayLike = DEFAULT_STARTS,
+    lam: ArrayLike | None = None,
     boundary: tuple[FloatArray, FloatArray] | None = None,
 ) -> tuple[FloatArray, FloatArray]:
     """The deterministic starts: ``lam`` with their stationary points, then the boundary starts.
 
-    ``boundary`` passes the result of :func:`boundary_starts` when it is already at hand.
+    ``lam`` defaults to :func:`multiplier_starts`; ``boundary`` passes the result of
+    :func:`boundary_starts` when it is already at hand.
 
     Returns
     -------
-    lam : ndarray, shape (S, 2)
+    lam : ndarray, shape (S, k)
     y : ndarray, shape (S, n)
     """
-    lam = np.asarray(lam, dtype=np.float64)
+    lam = multiplier_starts(maps) if lam is None else np.asarray(lam, dtype=np.float64)
     lam_b, y_b = boundary_starts(problem, maps) if boundary is None else boundary
     return np.concatenate([lam, lam_b]), np.concatenate([stationary_point(problem, lam), y_b])

@@ -1,19 +1,18 @@
 """Private: the CasADi multiple-shooting transcription behind ``method="ocp"``.
 
 Decision vector ``w = (X_0, ..., X_N, U_0, ..., U_{N-1}[, T])`` with states
-``X_k`` of shape ``(6,)`` at the grid times ``t_k = k T / N`` and inputs ``U_k``
-of shape ``(2,)`` held constant on ``[t_k, t_{k+1})``. The defects
-``RK4(X_k, U_k, h) - X_{k+1}`` vanish. For constant inputs the right-hand side
-is affine, ``z' = M z`` with the state augmented by a constant 1, and ``M`` is
-nilpotent of index 5 (``1 -> z5 -> z2 -> z6 -> z3``), so ``exp(h M)`` is the
-degree-4 Taylor polynomial, which is exactly what one classical RK4 step
-computes on a linear autonomous system: the transcription has no
-discretisation error, and the returned piecewise-constant plan satisfies the
-end conditions to the NLP's constraint tolerance.
+``X_k`` of shape ``(n_states,)`` at the grid times ``t_k = k T / N`` and inputs
+``U_k`` of shape ``(2,)`` held constant on ``[t_k, t_{k+1})``. The defects
+``F(X_k, U_k, h) - X_{k+1}`` vanish, where ``F`` is the *exact* flow of the model
+under constant inputs (:func:`._ocp_flow.constant_input_flow`, a polynomial in ``h``
+of degree ``(n - 1) k``; for the paper's system it is the degree-4 polynomial that
+one classical RK4 step also reproduces): the transcription has no discretisation
+error on any model, and the returned piecewise-constant plan satisfies the end
+conditions to the NLP's constraint tolerance.
 
 Start and goal are imposed as equal lower and upper bounds on ``X_0`` and
 ``X_N``; input bounds are bounds on ``U``. The solver objects are cached per
-``(n_intervals, objective, solver options)``: start, goal, duration and bounds
+``(model, n_intervals, objective, solver options)``: start, goal, duration and bounds
 enter through parameters and bounds, so repeated solves reuse one build.
 """
 
@@ -27,10 +26,11 @@ from typing import Any
 import numpy as np
 
 from .._validation import FloatArray
+from ..model import ChainedForm
+from ._ocp_flow import constant_input_flow
 
 __all__ = ["NLPSolution", "build_solver", "import_casadi", "solve_nlp"]
 
-N_STATES = 6
 N_INPUTS = 2
 
 
@@ -45,47 +45,27 @@ def import_casadi() -> Any:
     return casadi
 
 
-def _rk4(ca: Any) -> Any:
-    """``F(x, u, h) -> x_next``: one classical RK4 step of the chained form."""
-    x = ca.SX.sym("x", N_STATES)
+def _step(ca: Any, model: ChainedForm) -> Any:
+    """``F(x, u, h) -> x_next``: the exact flow of ``model`` under constant inputs."""
+    x = ca.SX.sym("x", model.n_states)
     u = ca.SX.sym("u", N_INPUTS)
     h = ca.SX.sym("h")
-
-    def f(z: Any) -> Any:
-        return ca.vertcat(z[3], z[4], z[5], u[0], u[1], z[1] * u[0])
-
-    k1 = f(x)
-    k2 = f(x + 0.5 * h * k1)
-    k3 = f(x + 0.5 * h * k2)
-    k4 = f(x + h * k3)
-    x_next = x + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-    return ca.Function("rk4", [x, u, h], [x_next])
-
-
-def rk4_step(x: FloatArray, u: FloatArray, h: float) -> FloatArray:
-    """One RK4 step in NumPy (for tests of the exactness claim), shape ``(6,)``."""
-
-    def f(z: FloatArray) -> FloatArray:
-        return np.array([z[3], z[4], z[5], u[0], u[1], z[1] * u[0]])
-
-    k1 = f(x)
-    k2 = f(x + 0.5 * h * k1)
-    k3 = f(x + 0.5 * h * k2)
-    k4 = f(x + h * k3)
-    return np.asarray(x + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4), dtype=np.float64)
+    z = [x[i] for i in range(model.n_states)]
+    x_next = ca.vertcat(*constant_input_flow(model, z, u[0], u[1], h))
+    return ca.Function("flow", [x, u, h], [x_next])
 
 
 @functools.lru_cache(maxsize=16)
-def build_solver(n_intervals: int, objective: str, options_json: str) -> Any:
-    """The cached IPOPT ``nlpsol`` for ``n_intervals`` and ``objective``.
+def build_solver(model: ChainedForm, n_intervals: int, objective: str, options_json: str) -> Any:
+    """The cached IPOPT ``nlpsol`` for ``model``, ``n_intervals`` and ``objective``.
 
     For ``"energy"`` the parameter is the duration ``T``; for ``"time"`` the
     last decision variable is ``T`` and there is no parameter.
     """
     ca = import_casadi()
     n = n_intervals
-    step = _rk4(ca).map(n)
-    X = ca.SX.sym("X", N_STATES, n + 1)
+    step = _step(ca, model).map(n)
+    X = ca.SX.sym("X", model.n_states, n + 1)
     U = ca.SX.sym("U", N_INPUTS, n)
     if objective == "energy":
         T = ca.SX.sym("T")
@@ -101,7 +81,8 @@ def build_solver(n_intervals: int, objective: str, options_json: str) -> Any:
     defects = step(X[:, :-1], U, ca.repmat(h, 1, n)) - X[:, 1:]
     nlp = {"x": w, "p": p, "f": cost, "g": ca.vec(defects)}
     opts = {"ipopt": json.loads(options_json), "print_time": False, "error_on_fail": False}
-    return ca.nlpsol(f"ocp_{objective}_{n}", "ipopt", nlp, opts)
+    name = f"ocp_{objective}_{n}_k{model.order}_n{model.length}"
+    return ca.nlpsol(name, "ipopt", nlp, opts)
 
 
 @dataclass(frozen=True)
@@ -110,7 +91,7 @@ class NLPSolution:
 
     Attributes
     ----------
-    states : ndarray, shape (N + 1, 6)
+    states : ndarray, shape (N + 1, n_states)
         States at the grid times.
     inputs : ndarray, shape (N, 2)
         Input held on each interval.
@@ -134,6 +115,7 @@ class NLPSolution:
 
 def solve_nlp(
     *,
+    model: ChainedForm,
     start: FloatArray,
     goal: FloatArray,
     n_intervals: int,
@@ -147,16 +129,17 @@ def solve_nlp(
 ) -> NLPSolution:
     """Solve one problem; ``duration`` is fixed (energy) or the initial guess (time)."""
     n = n_intervals
-    solver = build_solver(n, objective, json.dumps(ipopt_options, sort_keys=True))
+    solver = build_solver(model, n, objective, json.dumps(ipopt_options, sort_keys=True))
+    n_states = model.n_states
     inf = np.inf
-    lbx_x = np.full((n + 1, N_STATES), -inf)
-    ubx_x = np.full((n + 1, N_STATES), inf)
+    lbx_x = np.full((n + 1, n_states), -inf)
+    ubx_x = np.full((n + 1, n_states), inf)
     lbx_x[0] = ubx_x[0] = start
     lbx_x[-1] = ubx_x[-1] = goal
     u1, u2 = input_bounds
     lbx_u = np.tile([-u1, -u2], (n, 1))
     ubx_u = np.tile([u1, u2], (n, 1))
-    # CasADi's vec() is column-major: X (6, N+1) -> X_0, X_1, ... each of 6 entries.
+    # CasADi's vec() is column-major: X (n_states, N+1) -> X_0, X_1, ... in turn.
     parts_lb = [lbx_x.reshape(-1), lbx_u.reshape(-1)]
     parts_ub = [ubx_x.reshape(-1), ubx_u.reshape(-1)]
     x0 = [guess_states.reshape(-1), guess_inputs.reshape(-1)]
@@ -167,7 +150,7 @@ def solve_nlp(
         p: Any = np.zeros(0)
     else:
         p = np.array([duration])
-    n_g = N_STATES * n
+    n_g = n_states * n
     result = solver(
         x0=np.concatenate(x0),
         lbx=np.concatenate(parts_lb),
@@ -178,8 +161,8 @@ def solve_nlp(
     )
     stats = solver.stats()
     w = np.asarray(result["x"], dtype=np.float64).reshape(-1)
-    n_x = N_STATES * (n + 1)
-    states = w[:n_x].reshape(n + 1, N_STATES)
+    n_x = n_states * (n + 1)
+    states = w[:n_x].reshape(n + 1, n_states)
     inputs = w[n_x : n_x + N_INPUTS * n].reshape(n, N_INPUTS)
     T = float(w[-1]) if objective == "time" else float(duration)
     return NLPSolution(

@@ -1,12 +1,16 @@
-"""The reduced minimum-energy problem: free Legendre coefficients, objective, constraints.
+"""The reduced minimum-energy problem: fixed and free Legendre coefficients, constraints.
 
-The linear end conditions fix the first two coefficients of each input; what is left is
-``minimise |y|**2 + offset`` subject to two quadratic equality constraints (see
-:mod:`._bilinear`, which solves it).
+The ``k`` linear end conditions on ``xi1`` (and on ``xi2``) fix the first ``k``
+coefficients of ``u1`` (and ``u2``) by a triangular solve (:func:`fixed_coefficients`,
+every chain length). For chains of length 3 what is left is
+``minimise |y|**2 + offset`` subject to ``k`` quadratic equality constraints
+(:class:`ReducedProblem`, solved by :mod:`._bilinear`); longer chains add polynomial
+constraints (:mod:`._min_energy_chain`).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -16,44 +20,101 @@ from numpy.typing import ArrayLike
 from .._validation import FloatArray
 from ._legendre import EndConditionMaps
 
-__all__ = ["ReducedProblem", "reduce_problem"]
+__all__ = ["ReducedProblem", "constraint_blocks", "fixed_coefficients", "reduce_problem"]
+
+
+def scaled_state(z: ArrayLike, order: int, length: int, duration: float) -> FloatArray:
+    """``w[d, j] = T**d xi_j^(d)``: a state in the scaled time ``s = t / T``, shape ``(k, n)``."""
+    w = np.asarray(z, dtype=np.float64).reshape(order, length)
+    if order == 1:
+        return w.copy()
+    return np.asarray(w * (float(duration) ** np.arange(order))[:, None], dtype=np.float64)
+
+
+@lru_cache(maxsize=16)
+def _taylor_matrix(order: int) -> FloatArray:
+    """``M[d, e] = 1 / (e - d)!`` for ``e >= d`` (else 0), shape ``(k, k)``."""
+    out = np.zeros((order, order))
+    for d in range(order):
+        for e in range(d, order):
+            out[d, e] = 1.0 / math.factorial(e - d)
+    out.setflags(write=False)
+    return out
+
+
+def free_motion(w: FloatArray) -> FloatArray:
+    """Row ``d``: ``sum_{e=d}^{k-1} w[e] / (e - d)!``, the ``d``-th derivative at ``s = 1`` of
+    the free motion (zero ``k``-th derivative) from the scaled state ``w`` (shape ``(k, n)``)."""
+    return np.asarray(_taylor_matrix(w.shape[0]) @ w, dtype=np.float64)
+
+
+def fixed_coefficients(
+    maps: EndConditionMaps, w0: FloatArray, goal: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """The first ``k`` scaled coefficients of ``u1`` and ``u2``, fixed by ``xi1``, ``xi2``.
+
+    Parameters
+    ----------
+    maps : EndConditionMaps
+    w0, goal : ndarray, shape (k, n)
+        Scaled start and goal states (:func:`scaled_state`).
+
+    Returns
+    -------
+    a_fixed, b_fixed : ndarray, shape (k,)
+    """
+    k = maps.order
+    rest = goal[:, :2] - free_motion(w0[:, :2])  # rows d
+    out = np.zeros((2, k))
+    for p in range(k):
+        row = maps.moments[p, 0]
+        out[:, p] = (rest[k - 1 - p] - out[:, :p] @ row[:p]) / row[p]
+    return out[0], out[1]
 
 
 @dataclass(frozen=True, eq=False)
 class ReducedProblem:
-    """The reduced problem of the module docstring.
+    """The reduced problem of a chain of length 3 (module docstring).
+
+    Constraint ``i`` is the end condition on ``d^i xi3 / ds^i`` (``T**i xi3^(i)``),
+    ``i = 0..k-1``.
 
     Attributes
     ----------
-    Q : ndarray, shape (2, n, n)
-    f : ndarray, shape (2, n)
-    kappa : ndarray, shape (2,)
+    Q : ndarray, shape (k, n, n)
+    f : ndarray, shape (k, n)
+    kappa : ndarray, shape (k,)
     offset : float
-        ``|a_01|**2 + |b_01|**2``, energy of the fixed coefficients (times ``T**3``).
-    a01, b01 : ndarray, shape (2,)
-        Coefficients 0 and 1 of ``a`` and ``b``, fixed by the linear end conditions.
+        ``|a_fixed|**2 + |b_fixed|**2``, energy of the fixed coefficients (times ``T**(2k-1)``).
+    a_fixed, b_fixed : ndarray, shape (k,)
+        Coefficients ``0..k-1`` of ``a`` and ``b``, fixed by the linear end conditions.
     """
 
     Q: FloatArray
     f: FloatArray
     kappa: FloatArray
     offset: float
-    a01: FloatArray
-    b01: FloatArray
+    a_fixed: FloatArray
+    b_fixed: FloatArray
 
     @property
     def n_free(self) -> int:
         """Number ``n`` of free coefficients."""
         return int(self.f.shape[1])
 
+    @property
+    def n_constraints(self) -> int:
+        """Number of quadratic constraints (the order ``k``)."""
+        return int(self.kappa.shape[0])
+
     def coefficients(self, y: ArrayLike) -> tuple[FloatArray, FloatArray]:
         """Full scaled coefficient vectors ``(a, b)``, each shape ``(K,)``, from ``y``."""
         y = np.asarray(y, dtype=np.float64)
         m = self.n_free // 2
-        return np.concatenate([self.a01, y[:m]]), np.concatenate([self.b01, y[m:]])
+        return np.concatenate([self.a_fixed, y[:m]]), np.concatenate([self.b_fixed, y[m:]])
 
     def residuals(self, y: ArrayLike) -> FloatArray:
-        """``(c_1(y), c_2(y))``: errors of ``xi3`` and ``T xi3'`` at the end, shape ``(2,)``."""
+        """``c_i(y)``: errors of ``T**i xi3^(i)`` at the end, shape ``(k,)``."""
         y = np.asarray(y, dtype=np.float64)
         return np.einsum("ijk,j,k->i", self.Q, y, y) + 2.0 * self.f @ y + self.kappa
 
@@ -66,48 +127,64 @@ def reduce_problem(
     Parameters
     ----------
     maps : EndConditionMaps
-        Maps for ``K >= 3`` coefficients.
-    z0, goal : array_like, shape (6,)
+        Maps of the chain's order ``k`` for ``K > k`` coefficients.
+    z0, goal : array_like, shape (3 k,)
     duration : float
         ``T`` in s.
     """
-    x1, x2, x3, v1, v2, v3 = np.asarray(z0, dtype=np.float64)
-    g = np.asarray(goal, dtype=np.float64)
-    T = float(duration)
-    alpha, K = maps.alpha, maps.n_coefficients
-    m = K - 2
-    # alpha = (1/2, -sqrt(3)/6, 0, ...): a_0 from xi1', then a_1 from xi1.
-    a0 = T * (g[3] - v1)
-    a01 = np.array([a0, (g[0] - x1 - v1 * T - alpha[0] * a0) / alpha[1]])
-    b0 = T * (g[4] - v2)
-    b01 = np.array([b0, (g[1] - x2 - v2 * T - alpha[0] * b0) / alpha[1]])
-    N, M = maps.N, maps.M
-    # c = b^T B a + p . a - r with a = (a01, ya), b = (b01, yb), for (B, p, r) =
-    # (N, x2 alpha + v2 T nu, g3 - x3 - v3 T) and (M, x2 e_0 + v2 T mu, T (g6 - v3)).
-    pN = x2 * alpha + v2 * T * maps.nu
-    pM = v2 * T * maps.mu
-    pM[0] += x2
-    f = np.empty((2, 2 * m))
-    f[0, :m] = 0.5 * (b01 @ N[:2, 2:] + pN[2:])
-    f[0, m:] = 0.5 * (N[2:, :2] @ a01)
-    f[1, :m] = 0.5 * (b01 @ M[:2, 2:] + pM[2:])
-    f[1, m:] = 0.5 * (M[2:, :2] @ a01)
-    kappa = np.array(
-        [
-            b01 @ N[:2, :2] @ a01 + pN[:2] @ a01 - (g[2] - x3 - v3 * T),
-            b01 @ M[:2, :2] @ a01 + pM[:2] @ a01 - T * (g[5] - v3),
-        ]
+    k = maps.order
+    w0 = scaled_state(z0, k, 3, duration)
+    g = scaled_state(goal, k, 3, duration)
+    a_f, b_f = fixed_coefficients(maps, w0, g)
+    K = maps.n_coefficients
+    m = K - k
+    B_ab, B_ba, B_aa, moments = _constraint_parts(maps)
+    # c_i = b^T B a + q . a - r with q = sum_e w0[e, xi2] moments[p, e], p = k - 1 - i.
+    q = (w0[:, 1] @ moments.reshape(k, k * K)).reshape(k, K)
+    r = g[:, 2] - free_motion(w0[:, 2:3])[:, 0]
+    f = np.empty((k, 2 * m))
+    f[:, :m] = 0.5 * (b_f @ B_ab + q[:, k:])
+    f[:, m:] = 0.5 * (B_ba @ a_f)
+    kappa = (b_f @ B_aa) @ a_f + q[:, :k] @ a_f - r
+    return ReducedProblem(_quadratic_part(maps), f, kappa, float(a_f @ a_f + b_f @ b_f), a_f, b_f)
+
+
+@lru_cache(maxsize=64)
+def _constraint_parts(
+    maps: EndConditionMaps,
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Parts of ``bilinear[k-1-i]`` in constraint order: ``[:k, k:]``, ``[k:, :k]``,
+    ``[:k, :k]``, and ``moments[k-1-i]`` laid out as ``(k_e, k_i, K)``."""
+    k = maps.order
+    B = maps.bilinear[::-1]
+    out = (
+        np.ascontiguousarray(B[:, :k, k:]),
+        np.ascontiguousarray(B[:, k:, :k]),
+        np.ascontiguousarray(B[:, :k, :k]),
+        np.ascontiguousarray(np.transpose(maps.moments[::-1], (1, 0, 2))),
     )
-    return ReducedProblem(_quadratic_part(maps), f, kappa, float(a01 @ a01 + b01 @ b01), a01, b01)
+    for arr in out:
+        arr.setflags(write=False)
+    return out
 
 
-@lru_cache(maxsize=32)
+@lru_cache(maxsize=64)
+def constraint_blocks(maps: EndConditionMaps) -> FloatArray:
+    """Lower-left blocks ``Q_i[m:, :m] = bilinear[k-1-i][k:, k:] / 2``, shape ``(k, m, m)``."""
+    k = maps.order
+    out = np.stack([0.5 * maps.bilinear[k - 1 - i][k:, k:] for i in range(k)])
+    out.setflags(write=False)
+    return out
+
+
+@lru_cache(maxsize=64)
 def _quadratic_part(maps: EndConditionMaps) -> FloatArray:
     """``Q`` of the reduced problem (independent of the states and the duration), read-only."""
-    m = maps.n_coefficients - 2
-    Q = np.zeros((2, 2 * m, 2 * m))
-    for i, B in enumerate((maps.N, maps.M)):
-        Q[i, :m, m:] = 0.5 * B[2:, 2:].T
-        Q[i, m:, :m] = 0.5 * B[2:, 2:]
+    blocks = constraint_blocks(maps)
+    k, m, _ = blocks.shape
+    Q = np.zeros((k, 2 * m, 2 * m))
+    for i in range(k):
+        Q[i, :m, m:] = blocks[i].T
+        Q[i, m:, :m] = blocks[i]
     Q.setflags(write=False)
     return Q

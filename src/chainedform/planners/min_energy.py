@@ -1,34 +1,45 @@
-"""Minimum-energy planning with polynomial inputs (``method="min_energy"``).
+"""Minimum-energy planning with polynomial inputs (``method="min_energy"``), on every chain.
 
 Both inputs are polynomials of degree ``K - 1`` over the whole duration ``T``,
-written in the orthonormal shifted Legendre basis. The end state is linear in
-``u1``'s coefficients for ``(xi1, xi1')``, linear in ``u2``'s for ``(xi2, xi2')``
-and bilinear (plus linear terms in ``u1``'s through ``xi2(0)``, ``xi2'(0)``)
-for ``(xi3, xi3')``; the energy is the squared norm of the coefficients. The
-linear conditions fix two coefficients per input in closed form; the remaining
-problem (a nonconvex quadratic program with two quadratic equality constraints
-in ``2 (K - 2)`` unknowns) is solved by Newton's method on its KKT system,
-vectorised over deterministic starts, in two stages: first from the few
-*dual-angle* starts only, stopped as soon as the best KKT point found has
-``H(lam) >= 0`` (zero duality gap: a certified global minimum, about two
-thirds of typical problems); otherwise from about 110 starts (81 multiplier
-starts on a polar grid and boundary starts; a denser grid if none converges),
-keeping the feasible point of least energy. Derivation: ``docs/min_energy.md``.
+written in the orthonormal shifted Legendre basis (:mod:`._legendre`). For a chain of
+order ``k`` the end values of ``xi1`` and its derivatives are linear in ``u1``'s
+coefficients and fix the first ``k`` of them in closed form; likewise ``xi2`` and
+``u2``. The energy is the squared norm of the coefficients. What remains depends on
+the length ``n``:
 
-The result is one :class:`~chainedform.PolynomialSegment` whose exact flow
-lands on the goal; from any start state to any goal state (velocities allowed
-at both ends).
+* ``n = 3``: the ``k`` end conditions on ``xi3`` are bilinear (plus terms linear in
+  ``u1``'s coefficients through ``xi2``'s start values): a nonconvex quadratic program
+  with ``k`` quadratic equality constraints in ``2 (K - k)`` unknowns (:mod:`._reduced`),
+  solved by Newton's method on its KKT system, vectorised over deterministic starts, in
+  two stages: first from the few *dual-direction* starts only, stopped as soon as the
+  best KKT point found has ``H(lam) >= 0`` (zero duality gap: a certified global
+  minimum); otherwise from about 110 starts (multiplier starts on a grid and boundary
+  starts; a denser grid if none converges), keeping the feasible point of least energy
+  (:mod:`._bilinear`, :mod:`._kkt_starts`).
+* ``n >= 4``: ``xi_j`` is of degree ``j - 2`` in ``u1``'s coefficients, linear in
+  ``u2``'s; the constraints are polynomial (:mod:`._min_energy_chain`, exact
+  derivatives) and a trust-region SQP with the exact Hessian (:mod:`._min_energy_sqp`;
+  Newton steps on the KKT system near a minimum) runs from deterministic starts, among
+  them the certified optimum of the chain's first three coordinates. The result is the
+  best KKT point found, reported with ``certified: False``.
+
+Derivation: ``docs/min_energy.md``. The result is one
+:class:`~chainedform.PolynomialSegment` (length 3, orders 1 and 2) or a few (otherwise:
+the same polynomial on equal pieces, whose local power series stay well conditioned),
+whose exact flow lands on the goal; from any start state to any goal state.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._validation import FloatArray, as_float_array, positive_float
+from .._validation import FloatArray
 from ..errors import SolverError
+from ..model import ChainedForm
 from ..plans import Plan
 from ..polynomial import PolynomialSegment
 from ..problem import Problem
@@ -41,18 +52,24 @@ from ._bilinear import (
     reduce_problem,
     solve_kkt,
 )
-from ._capabilities import PAPER_MODEL, Capabilities
-from ._kkt_starts import (
-    DEFAULT_STARTS,
-    FALLBACK_STARTS,
-    boundary_starts,
-    dual_starts,
-    start_points,
-)
-from ._legendre import end_condition_maps, end_state, to_power_series
+from ._capabilities import Capabilities, ModelSet
+from ._kkt_starts import boundary_starts, dual_starts, multiplier_starts, start_points
+from ._legendre import EndConditionMaps, end_condition_maps, piece_maps
+from ._min_energy_chain import chain_problem
+from ._min_energy_sqp import chain_starts, solve_chain
+from ._registry import plan as _plan
 from ._registry import register_planner
 
-__all__ = ["MAX_COEFFICIENTS", "min_energy"]
+__all__ = [
+    "DEFAULT_DURATION",
+    "MAX_COEFFICIENTS",
+    "default_coefficients",
+    "min_coefficients",
+    "min_energy",
+]
+
+#: Duration ``T`` (s) when the caller gives none: the duration of the paper's example.
+DEFAULT_DURATION = 4.0
 
 #: Largest basis size: the power series in ``s`` of ``phi_k`` has integer coefficients
 #: ``C(k, j) C(k + j, j)`` times ``sqrt(2k + 1)``, up to 6e7 for ``K = 12`` (2e9 for
@@ -66,7 +83,7 @@ MAX_COEFFICIENTS = 12
 END_RTOL = 1e-9
 
 
-#: Newton iterations of stage 1 (origin and dual-angle starts, stopped at a certified
+#: Newton iterations of stage 1 (origin and dual-direction starts, stopped at a certified
 #: minimum). On the benchmark problems 651 of the 659 certificates that 15 iterations
 #: find come within 10; the few later ones go to stage 2, which costs time, not accuracy.
 CERTIFY_ITERATIONS = 10
@@ -81,6 +98,47 @@ SEARCH_ITERATIONS = 15
 #: polish (full Newton steps) then takes it to the stage-2 tolerance ``1e-12``, checked.
 CERTIFY_RTOL = 1e-9
 
+#: Pieces of the plan on chains of length >= 4: the power series of a degree-11 polynomial
+#: on an eighth of the interval keeps the flow of a chain of length 6 exact to ~1e-12 even
+#: for coefficients of ~100 (on a quarter, rounding reaches ~1e-7 there).
+LONG_CHAIN_PIECES = 8
+
+#: Deterministic starts of the local search on chains of length >= 4 (the origin, the
+#: optimum of the first three coordinates, pseudo-random points), and how many of them the
+#: first stage tries.
+LONG_CHAIN_STARTS = 32
+LONG_CHAIN_FIRST = 6
+
+
+def min_coefficients(model: ChainedForm) -> int:
+    """Least basis size for ``model``: ``k + ceil(((n - 2) k + 1) / 2)``.
+
+    The ``2 (K - k)`` free coefficients must exceed the ``(n - 2) k`` polynomial end
+    conditions (4 for the paper's chain).
+    """
+    k, n = model.order, model.length
+    return k + math.ceil(((n - 2) * k + 1) / 2)
+
+
+def default_coefficients(model: ChainedForm) -> int:
+    """Default basis size: ``max(8, min_coefficients + 2, 2 k + 4)``, at most
+    :data:`MAX_COEFFICIENTS` (8 for the paper's chain; 10 for order 3: with 8, the first three
+    coefficients of each input are fixed and the energy stays ~0.3 % above the optimum)."""
+    k = model.order
+    return min(MAX_COEFFICIENTS, max(8, min_coefficients(model) + 2, 2 * k + 4))
+
+
+#: The models ``min_energy`` plans for: every order up to 5 with length 3 (the certified
+#: quadratic program), and the longer chains on which the local search of
+#: :mod:`._min_energy_sqp` reached the goal on (nearly) every one of 20 random problems:
+#: orders 1 and 2 with length 4 and order 1 with length 5 on all, order 3 with length 4 on
+#: 19 (the others raise ``SolverError``). Elsewhere polynomials of degree at most 11 served
+#: fewer problems (lengths 5 and 6 of orders 2 and 3, length 6 of order 1; orders 6 and 7
+#: with length 3: 7 of 8); plan those with ``ocp``.
+SUPPORTED_MODELS = (
+    ModelSet.of((1, 2, 3, 4, 5), (3,)) | ModelSet.of((1, 2, 3), (4,)) | ModelSet.of((1,), (5,))
+)
+
 
 def _is_certified_kkt_point(problem: ReducedProblem, result: KKTResult) -> bool:
     """Polished KKT residual within ``1e-12 (1 + max abs(kappa) + |y|**2)``, ``H(lam) >= 0``."""
@@ -91,137 +149,39 @@ def _is_certified_kkt_point(problem: ReducedProblem, result: KKTResult) -> bool:
     )
 
 
-def _segment_end(segment: PolynomialSegment, z0: FloatArray) -> FloatArray:
-    """``segment.flow(z0, [T])[0]``, bit for bit, without the numpy.polynomial overhead.
-
-    The same operations in the same order as ``PolynomialSegment.state_polynomials``
-    (antiderivatives ``c_j / (j + 1)`` vanishing at 0, sums and products of coefficient
-    arrays) and ``polyval`` at ``s = 1`` (Horner: the coefficients summed from the highest
-    degree down); trailing zeros, which ``numpy.polynomial`` trims, add nothing.
-    """
-    T = segment.duration
-    TT = T * T
-    out = [0.0] * 6
-    polys: list[FloatArray] = []
-    for pos, vel, u in ((0, 3, segment.u1), (1, 4, segment.u2)):
-        iu = _antiderivative(u)
-        out[vel] = _at_one(_padd([z0[vel]], T * iu))
-        poly = _padd([z0[pos], z0[vel] * T], TT * _antiderivative(iu))
-        out[pos] = _at_one(poly)
-        polys.append(poly)
-    ip = _antiderivative(np.convolve(polys[1], segment.u1))
-    out[5] = _at_one(_padd([z0[5]], T * ip))
-    out[2] = _at_one(_padd([z0[2], z0[5] * T], TT * _antiderivative(ip)))
-    return np.array(out)
-
-
-def _antiderivative(c: FloatArray) -> FloatArray:
-    """``numpy.polynomial.polynomial.polyint(c)``: ``(0, c_0 / 1, c_1 / 2, ...)``."""
-    out = np.empty(c.size + 1)
-    out[0] = 0.0
-    out[1:] = c / np.arange(1, c.size + 1)
-    return out
-
-
-def _padd(low: list[float], c: FloatArray) -> FloatArray:
-    """``polyadd(low, c)`` for ``len(low) <= c.size``."""
-    out = c.copy()
-    out[: len(low)] += low
-    return out
-
-
-def _at_one(c: FloatArray) -> float:
-    """``polyval(1.0, c)`` by Horner's scheme: ``((c_n + c_{n-1}) + ...) + c_0``."""
-    return float(sum(reversed(c.tolist())))
-
-
-def _state(value: ArrayLike, name: str) -> FloatArray:
-    """A full state from 3 positions (at rest) or 6 numbers, shape ``(6,)``."""
-    arr = as_float_array(value, name)
-    if arr.shape == (3,):
-        return np.concatenate([arr, np.zeros(3)])
-    if arr.shape != (6,):
-        raise ValueError(
-            f"{name} must have shape (3,) (positions at rest) or (6,) (a full state "
-            f"xi1, xi2, xi3, xi1', xi2', xi3'), got shape {arr.shape}; plan batches one "
-            f"problem at a time with this method"
-        )
-    return arr
-
-
-def _n_coefficients(value: Any) -> int:
+def _n_coefficients(value: Any, model: ChainedForm) -> int:
+    if value is None:
+        return default_coefficients(model)
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
         raise TypeError(f"n_coefficients must be an integer, got {type(value).__name__} {value!r}")
-    k = int(value)
-    if not 4 <= k <= MAX_COEFFICIENTS:
+    K = int(value)
+    low = min_coefficients(model)
+    if not low <= K <= MAX_COEFFICIENTS:
         raise ValueError(
-            f"n_coefficients must be between 4 and {MAX_COEFFICIENTS} (polynomial degree "
-            f"3 to {MAX_COEFFICIENTS - 1} per input), got {k}; 8 reaches the optimal-control "
-            f"energy to about 1e-5 on the paper's example"
+            f"n_coefficients must be between {low} and {MAX_COEFFICIENTS} for {model} "
+            f"(polynomial degree {low - 1} to {MAX_COEFFICIENTS - 1} per input), got {K}; "
+            f"the default is {default_coefficients(model)} (8 reaches the optimal-control "
+            f"energy to about 1e-5 on the paper's example)"
         )
-    return k
+    return K
 
 
-def min_energy(
-    start: ArrayLike,
-    goal: ArrayLike,
-    *,
-    total_duration: float = 4.0,
-    n_coefficients: int = 8,
-) -> Plan:
-    """Minimum-energy plan with both inputs polynomial over the whole duration.
-
-    Minimises ``integral_0^T (u1**2 + u2**2) dt`` over inputs that are
-    polynomials of degree ``n_coefficients - 1`` in ``t``, subject to the exact
-    end conditions ``z(T) = goal``.
-
-    Parameters
-    ----------
-    start, goal : array_like, shape (3,) or (6,)
-        Positions ``(xi1, xi2, xi3)`` of an equilibrium, or full states
-        ``(xi1, xi2, xi3, xi1', xi2', xi3')``; velocities may be non-zero at
-        either end.
-    total_duration : float, default 4.0
-        Duration ``T`` in s (4 s is the duration of the paper's example).
-    n_coefficients : int, default 8
-        Basis size ``K`` per input (degree ``K - 1``), 4 to 12. Larger ``K``
-        can only lower the energy.
+def _solve_length3(
+    maps: EndConditionMaps, z0: FloatArray, zf: FloatArray, T: float
+) -> tuple[ReducedProblem, KKTResult, int, int, bool]:
+    """The two-stage KKT search of a chain of length 3.
 
     Returns
     -------
-    Plan
-        One :class:`~chainedform.PolynomialSegment` on ``[0, T]``. ``meta``
-        holds ``method``, ``goal``, the options, ``energy``, the orthonormal
-        Legendre coefficients ``legendre_u1`` / ``legendre_u2`` (input units:
-        ``u(t) = sum c_k sqrt(2k+1) P_k(2t/T - 1)``), the KKT multipliers, and
-        the numbers of starts and converged starts, ``certified`` (the
-        multipliers make ``H(lam)`` positive semidefinite: a global minimum)
-        and ``search_stage`` (1: certified from the dual-angle starts, 2: the
-        full start set, 3: the denser fallback grid).
-
-    Raises
-    ------
-    SolverError
-        If no start reaches a KKT point or the plan misses the goal.
-    ValueError, TypeError
-        For malformed states or options.
-
-    Notes
-    -----
-    Input bounds (``max_input``) are not offered: they would turn the equality
-    constrained problem into one with infinitely many constraints (one per
-    time), which this dedicated solver does not handle; use ``method="ocp"``.
+    problem, result, n_tried, stage, certified
     """
-    z0 = _state(start, "start")
-    zf = _state(goal, "goal")
-    T = positive_float(total_duration, "total_duration")
-    K = _n_coefficients(n_coefficients)
-    maps = end_condition_maps(K)
     problem = reduce_problem(maps, z0, zf, T)
-    # Stage 1: the origin and the dual-angle starts, stopped at the first certified global
-    # minimum (H(lam) >= 0: zero duality gap). Stage 2 (no certificate): the full start set.
+    # Stage 1: the origin and the dual-direction starts, stopped at the first certified
+    # global minimum (H(lam) >= 0: zero duality gap). Stage 2 (no certificate): the full
+    # start set.
+    k = maps.order
     dual = dual_starts(problem, maps)
-    lam1 = np.concatenate([np.zeros((1, 2)), dual[0]])
+    lam1 = np.concatenate([np.zeros((1, k)), dual[0]])
     y1 = np.concatenate([np.zeros((1, problem.n_free)), dual[1]])
     first = solve_kkt(
         problem, lam1, y1, max_iter=CERTIFY_ITERATIONS, rtol=CERTIFY_RTOL, certify=True
@@ -234,63 +194,189 @@ def min_energy(
     n_tried, stage = lam1.shape[0], 1
     if result is None:
         boundary = boundary_starts(problem, maps, dual=dual)
-        lam0, y0 = start_points(problem, maps, DEFAULT_STARTS, boundary)
+        lam0, y0 = start_points(problem, maps, multiplier_starts(maps), boundary)
         n_tried, stage = n_tried + lam0.shape[0], 2
         result = solve_kkt(problem, lam0, y0, max_iter=SEARCH_ITERATIONS)
         if result is None:
-            lam0, y0 = start_points(problem, maps, FALLBACK_STARTS, boundary)
+            lam0, y0 = start_points(problem, maps, multiplier_starts(maps, True), boundary)
             n_tried, stage = n_tried + lam0.shape[0], 3
             result = solve_kkt(problem, lam0, y0, max_iter=60)
         if result is None:
             raise SolverError(
                 f"min_energy: Newton's method on the KKT system converged from none of "
                 f"{n_tried} starts (start={z0.tolist()}, goal={zf.tolist()}, "
-                f"T={T}, K={K}); try another n_coefficients or total_duration"
+                f"T={T}, K={maps.n_coefficients}); try another n_coefficients or "
+                f"total_duration"
             )
         result = polish(problem, result)
     certified = stage == 1 or certificate_margin(problem, result.multipliers) >= -CERTIFICATE_TOL
-    a, b = problem.coefficients(result.y)
-    # Position scale of the motion: the states and the scaled coefficients (excursions).
-    scale = 1.0 + float(np.max(np.abs(np.concatenate([z0, zf, a, b]))))
-    predicted = end_state(maps, z0, a, b, T)
-    segment = PolynomialSegment(0.0, T, to_power_series(maps, a, T), to_power_series(maps, b, T))
-    reached = _segment_end(segment, z0)
-    error = float(np.max(np.abs(reached - zf)))
-    if not error <= END_RTOL * scale or not np.max(np.abs(predicted - zf)) <= END_RTOL * scale:
-        raise SolverError(
-            f"min_energy: the plan misses the goal by {error:.3g} (tolerance "
-            f"{END_RTOL * scale:.3g}); try a smaller n_coefficients"
-        )
+    return problem, result, n_tried, stage, certified
+
+
+def _empty_plan(problem: Problem, T: float, K: int) -> Plan:
+    start = np.array(problem.start, dtype=np.float64)
+    meta = {
+        "method": "min_energy",
+        "goal": problem.goal.tolist(),
+        "total_duration": T,
+        "n_coefficients": K,
+        "energy": 0.0,
+        "certified": True,
+    }
+    return Plan._trusted(start, (), meta, problem.model)
+
+
+def solve(problem: Problem, *, n_coefficients: Any = None) -> Plan:
+    """Plan ``problem`` (validated by :func:`chainedform.plan`); see :func:`min_energy`."""
+    model = problem.model
+    K = _n_coefficients(n_coefficients, model)
+    T = DEFAULT_DURATION if problem.total_duration is None else problem.total_duration
+    if problem.is_trivial:
+        return _empty_plan(problem, T, K)
+    k, n = model.order, model.length
+    z0, zf = problem.start, problem.goal
+    maps = end_condition_maps(K, k)
     meta: dict[str, Any] = {
         "method": "min_energy",
         "goal": zf.tolist(),
         "total_duration": T,
         "n_coefficients": K,
-        "energy": result.objective / T**3,
-        "legendre_u1": (a / T**2).tolist(),
-        "legendre_u2": (b / T**2).tolist(),
-        "multipliers": result.multipliers.tolist(),
-        "n_starts": n_tried,
-        "n_converged": result.n_converged,
-        "certified": certified,
-        "search_stage": stage,
     }
-    return Plan(z0, (segment,), meta=meta)
+    if n == 3:
+        reduced, result, n_tried, stage, certified = _solve_length3(maps, z0, zf, T)
+        a, b = reduced.coefficients(result.y)
+        objective, multipliers = result.objective, result.multipliers
+        n_pieces, n_converged = (1 if k <= 2 else LONG_CHAIN_PIECES), result.n_converged
+        extra: dict[str, Any] = {"search_stage": stage}
+    else:
+        n_pieces = LONG_CHAIN_PIECES
+        chain = chain_problem(model, z0, zf, T, K, n_pieces)
+        base = _length3_start(maps, model, z0, zf, T)
+        starts = chain_starts(chain, None if base is None else base[0], LONG_CHAIN_STARTS)
+        # Stage 1: the first few starts; stage 2, only if none converged: all of them.
+        found = solve_chain(chain, starts[:LONG_CHAIN_FIRST])
+        if found is None:
+            found = solve_chain(chain, starts[LONG_CHAIN_FIRST:])
+        if found is None:
+            raise SolverError(
+                f"min_energy: no start reached a KKT point of the end conditions on {model} "
+                f"(start={z0.tolist()}, goal={zf.tolist()}, T={T}, K={K}); try another "
+                f"n_coefficients or total_duration"
+            )
+        a, b = chain.coefficients(found.y)
+        objective, multipliers = found.objective, found.multipliers
+        n_tried, n_converged, certified = found.n_starts, found.n_converged, False
+        extra = {"local_minimum": found.local_minimum}
+    scale_T = T**k
+    local = piece_maps(K, n_pieces)
+    h = T / n_pieces
+    segments = tuple(
+        PolynomialSegment(q * h, h, local[q] @ a / scale_T, local[q] @ b / scale_T)
+        for q in range(n_pieces)
+    )
+    meta.update(
+        {
+            "energy": objective / T ** (2 * k - 1),
+            "legendre_u1": (a / scale_T).tolist(),
+            "legendre_u2": (b / scale_T).tolist(),
+            "multipliers": np.asarray(multipliers).tolist(),
+            "n_starts": n_tried,
+            "n_converged": n_converged,
+            "certified": bool(certified),
+            **extra,
+        }
+    )
+    plan = Plan._trusted(np.array(z0, dtype=np.float64), segments, meta, model)
+    # Position scale of the motion: the states and the scaled coefficients (excursions).
+    scale = 1.0 + float(np.max(np.abs(np.concatenate([z0, zf, a, b]))))
+    error = float(np.max(np.abs(plan.final_state - zf)))
+    if not error <= END_RTOL * scale:
+        raise SolverError(
+            f"min_energy: the plan misses the goal by {error:.3g} (tolerance "
+            f"{END_RTOL * scale:.3g}); try a smaller n_coefficients"
+        )
+    return plan
 
 
-def _solve(problem: Problem, **options: Any) -> Plan:
-    return min_energy(problem.start, problem.goal, **problem.given(), **options)
+def _length3_start(
+    maps: EndConditionMaps, model: ChainedForm, z0: FloatArray, zf: FloatArray, T: float
+) -> tuple[FloatArray, FloatArray] | None:
+    """The optimum ``(y, lam)`` of the first three coordinates (the same free coefficients;
+    multipliers of ``|y|**2``), a start for longer chains; ``None`` if that search fails."""
+    pick = (np.arange(model.order)[:, None] * model.length + np.arange(3)).reshape(-1)
+    try:
+        _, result, _, _, _ = _solve_length3(maps, z0[pick], zf[pick], T)
+    except SolverError:
+        return None
+    return result.y, result.multipliers
+
+
+def min_energy(
+    start: ArrayLike, goal: ArrayLike, *, model: ChainedForm | None = None, **options: Any
+) -> Plan:
+    """Minimum-energy plan with both inputs polynomial over the whole duration.
+
+    Minimises ``integral_0^T (u1**2 + u2**2) dt`` over inputs that are
+    polynomials of degree ``n_coefficients - 1`` in ``t``, subject to the exact
+    end conditions ``z(T) = goal``. The same as
+    ``chainedform.plan(start, goal, model=model, method="min_energy", **options)``.
+
+    Parameters
+    ----------
+    start, goal : array_like, shape (n,) or (n k,)
+        ``n`` positions of an equilibrium, or full states
+        ``(xi1..xin, xi1'..xin', ...)``; derivatives may be non-zero at either end.
+    model : ChainedForm, optional
+        The chained form; default the paper's ``ChainedForm(order=2, length=3)``.
+    total_duration : float, default 4.0
+        Duration ``T`` in s (4 s is the duration of the paper's example).
+    n_coefficients : int, optional
+        Basis size ``K`` per input (degree ``K - 1``), from :func:`min_coefficients` (4
+        for the paper's chain) to 12; default :func:`default_coefficients` (8 for the
+        paper's chain). Larger ``K`` can only lower the optimal energy.
+
+    Returns
+    -------
+    Plan
+        :class:`~chainedform.PolynomialSegment` segments on ``[0, T]`` (one for chains
+        of length 3 and orders 1, 2; otherwise the same polynomials on 8 equal pieces); empty
+        when the start is the goal. ``meta`` holds ``method``, ``goal``, the options,
+        ``energy``, the orthonormal Legendre coefficients ``legendre_u1`` /
+        ``legendre_u2`` (input units: ``u(t) = sum c_k sqrt(2k+1) P_k(2t/T - 1)``), the
+        KKT multipliers, the numbers of starts and converged starts, and ``certified``:
+        for chains of length 3, whether the multipliers make ``H(lam)`` positive
+        semidefinite (a global minimum), with ``search_stage`` (1: certified from the
+        dual-direction starts, 2: the full start set, 3: the denser fallback grid); for
+        longer chains always ``False`` (a local minimum, ``local_minimum`` says whether
+        the second-order condition holds).
+
+    Raises
+    ------
+    SolverError
+        If no start reaches a KKT point or the plan misses the goal.
+    ValueError, TypeError
+        For malformed states or options, or a model the basis cannot serve.
+
+    Notes
+    -----
+    Input bounds (``max_input``) are not offered: they would turn the equality
+    constrained problem into one with infinitely many constraints (one per
+    time), which this dedicated solver does not handle; use ``method="ocp"``.
+    """
+    result: Plan = _plan(start, goal, model=model, method="min_energy", **options)
+    return result
 
 
 register_planner(
     "min_energy",
-    _solve,
+    solve,
     options={"n_coefficients"},
     capabilities=Capabilities(
-        models=PAPER_MODEL,
-        moving_start=PAPER_MODEL,
-        moving_goal=PAPER_MODEL,
+        models=SUPPORTED_MODELS,
+        moving_start=SUPPORTED_MODELS,
+        moving_goal=SUPPORTED_MODELS,
         bounds=frozenset({"total_duration"}),
     ),
-    summary="minimum energy with both inputs polynomial over the whole duration (Legendre, KKT)",
+    summary="minimum energy with both inputs polynomial over the whole duration (Legendre, "
+    "KKT; certified global on chains of length 3)",
 )
