@@ -2,13 +2,15 @@
 #   make demo   - reproduce the paper's example, write its figure, print the check
 #   make test   - ruff, mypy, pytest (with hypothesis), and every example, headless
 #   make bench  - the benchmark tables (long campaigns live here, not in the tests)
+#   make test-all - the suite from the built wheel on Python 3.11, 3.12 and 3.13, once with
+#                 only the core dependencies, and the installed CLI (scripts/test_matrix.sh)
 
 PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV   := .venv
 PY     := $(VENV)/bin/python
 export MPLBACKEND := Agg
 
-.PHONY: demo test lint typecheck pytest examples bench docs clean
+.PHONY: demo test test-all lint typecheck pytest examples bench docs clean
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -40,6 +42,10 @@ pytest: $(VENV)/.installed-dev
 examples: $(VENV)/.installed-dev
 	@set -e; for f in examples/*.py; do echo "== $$f"; (cd examples && ../$(PY) $$(basename $$f)); done
 
+# Virtual environments in .venvs/, reused between runs; the wheel is rebuilt every time.
+test-all:
+	bash scripts/test_matrix.sh
+
 bench: $(VENV)/.installed-dev
 	@set -e; for f in benchmarks/*.py; do echo "== $$f"; $(PY) $$f; done
 
@@ -49,4 +55,4 @@ docs: $(VENV)/.installed-dev
 	$(VENV)/bin/chainedform vehicle hovercraft --start -1.5,0.6,0 --goal 0,0,0 --phase-duration 2 --switch-value -0.5 --frame docs/figures/hovercraft_frame.png --frame-time 3.2
 
 clean:
-	rm -rf $(VENV) build dist .pytest_cache .mypy_cache .ruff_cache .hypothesis
+	rm -rf $(VENV) .venvs build dist .pytest_cache .mypy_cache .ruff_cache .hypothesis

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import importlib.util
 import math
 from pathlib import Path
 
@@ -31,6 +32,15 @@ from chainedform.compare import (
 
 # A small OCP grid keeps the end-to-end runs fast; the transcription is exact at any N.
 FAST_OCP = "ocp:n_intervals=20"
+
+needs_casadi = pytest.mark.skipif(
+    importlib.util.find_spec("casadi") is None,
+    reason="needs CasADi: pip install 'chainedform[ocp]'",
+)
+needs_dask = pytest.mark.skipif(
+    importlib.util.find_spec("distributed") is None,
+    reason="needs Dask: pip install 'chainedform[distributed]'",
+)
 
 
 def _methods() -> list[str]:
@@ -151,6 +161,7 @@ def test_every_method_gets_the_problem_duration(
 
 
 # --------------------------------------------------------------------------- one problem
+@needs_casadi
 def test_run_problem_statuses() -> None:
     paper = paper_problem()
     moving = Problem(1, "moving", [0, 0, 0, 0.5, 0, 0], [1, 1, 1, 0, 0, 0], 4.0)
@@ -290,6 +301,8 @@ def _check_campaign(result: CampaignResult, n_problems: int) -> None:
     assert paper[FAST_OCP] < 4.0
 
 
+@needs_dask
+@needs_casadi
 def test_cli_runs_on_a_local_cluster(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "cmp"
     code = main(
@@ -320,6 +333,8 @@ def test_cli_runs_on_a_local_cluster(tmp_path: Path, capsys: pytest.CaptureFixtu
     assert min(float(r["energy_ratio"]) for r in rows if r["status"] == "ok") == 1.0
 
 
+@needs_dask
+@needs_casadi
 def test_existing_scheduler_same_code_path() -> None:
     from dask.distributed import LocalCluster
 
@@ -338,6 +353,7 @@ def test_cli_bad_input(capsys: pytest.CaptureFixture[str]) -> None:
     assert err.count("\n") == 1 and "unknown method 'nope'" in err
 
 
+@needs_casadi
 def test_warm_start_by_method_name() -> None:
     # The OCP baseline warm-started from the paper's plan finds the worse local minimum (8.2185).
     variant = parse_variant("ocp:warm_start='state_switching'")

@@ -37,9 +37,9 @@ from .planners import (
     register_planner,
 )
 from .plans import Plan
-from .problem import Problem
 from .plotting import plot_path, plot_time_series
 from .polynomial import PolynomialSegment
+from .problem import Problem
 from .profiles import (
     BangBang,
     MinimumEnergy,

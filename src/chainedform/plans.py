@@ -19,7 +19,7 @@ import math
 from collections.abc import Iterator
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Any
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -28,6 +28,9 @@ from ._schema import PLAN_FORMAT, PLAN_VERSION, jsonable
 from ._validation import FloatArray, as_float_array
 from .model import SECOND_ORDER, ChainedForm
 from .segments import Segment
+
+if TYPE_CHECKING:
+    from .interop import InputFunction
 
 __all__ = ["Plan"]
 
@@ -301,6 +304,38 @@ class Plan:
         if self.meta:
             out["meta"] = jsonable(self.meta)
         return out
+
+    # ------------------------------------------------------------------- interop
+    def to_response(self, t: ArrayLike | None = None) -> Any:
+        """The exact states and inputs as a python-control ``TimeResponseData``.
+
+        See :func:`chainedform.interop.plan_response` (needs
+        ``pip install 'chainedform[control]'``).
+        """
+        from .interop import plan_response
+
+        return plan_response(self, t)
+
+    def input_function(
+        self, *, outside: Literal["raise", "zero", "hold"] = "raise"
+    ) -> InputFunction:
+        """The inputs as a vectorised callable ``u(t)`` for ``solve_ivp`` and python-control.
+
+        See :func:`chainedform.interop.input_function`.
+        """
+        from .interop import input_function
+
+        return input_function(self, outside=outside)
+
+    def to_dataframe(self, t: ArrayLike | None = None) -> Any:
+        """The exact states and inputs at times ``t`` as a pandas ``DataFrame``.
+
+        See :func:`chainedform.interop.to_dataframe` (needs
+        ``pip install 'chainedform[dataframe]'``).
+        """
+        from .interop import to_dataframe
+
+        return to_dataframe(self, t)
 
     def __repr__(self) -> str:
         kinds = ", ".join(seg.describe() for seg in self.segments)
