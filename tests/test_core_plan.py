@@ -62,9 +62,8 @@ def test_start_shape_and_values_validated() -> None:
 
 def test_empty_plan_stays_put() -> None:
     plan = cf.plan([1, 2, 3], [1, 2, 3], switch_value=2.0)
-    # Only "xi2 -> c" and "xi2 -> 0" style steps remain when positions coincide? No: with
-    # xi2_0 = c = 2 step 1 is empty, step 3 (-c) and 5 (+xi2_f) are not.
-    assert [s.input for s in plan.segments] == [2, 2]
+    # A start equal to the goal gives an empty plan on every planner (no excursion of xi2).
+    assert plan.segments == ()
     np.testing.assert_allclose(plan.final_state, [1, 2, 3, 0, 0, 0], atol=1e-15)
     empty = cf.Plan([1, 2, 3, 0, 0, 0], [])
     assert empty.duration == 0.0 and empty.energy() == 0.0

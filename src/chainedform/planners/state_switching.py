@@ -1,5 +1,6 @@
 """The paper's state-switching planner (Ito, "State-Switching Control of the
-Second-Order Chained Form System", basic maneuver of five steps).
+Second-Order Chained Form System", basic maneuver of five steps), on chained
+forms of length 3 and any order ``k``.
 
 With switching value ``c != 0`` (the paper takes ``c = 1``), from rest at
 ``(xi1_0, xi2_0, xi3_0)`` to rest at ``(xi1_f, xi2_f, xi3_f)``:
@@ -14,53 +15,71 @@ step input displacement                       effect
 5    u2    ``xi2_f``                          ``xi2`` reaches its goal
 ==== ===== ================================== =====================================
 
-While ``u2 = 0`` at ``xi2 = c`` from rest, ``xi3 - c xi1`` is constant, which
-is why step 2 moves ``xi3`` by ``c`` times ``xi1``'s displacement; at ``xi2 = 0``
-step 4 leaves ``xi3`` alone. Steps whose displacement is exactly zero are
-dropped (the paper's example has four).
+While ``u2 = 0`` at ``xi2 = c`` from rest, ``(xi3 - c xi1)^(k) = 0``, so
+``xi3 - c xi1`` stays constant on a chain of any order: step 2 moves ``xi3`` by
+``c`` times ``xi1``'s displacement; at ``xi2 = 0`` step 4 leaves ``xi3`` alone.
+Every phase is a rest-to-rest :class:`~chainedform.segments.Phase` of the chain's
+order. Steps whose displacement is exactly zero are dropped (the paper's example
+has four); a start equal to the goal gives the empty plan.
 
 Beyond the paper (``docs/state_switching.md``): ``sequence=`` selects the
 two-level family (free levels, fewer phases), ``objective=`` with
 ``total_duration=`` or ``max_input=`` chooses the levels and the time split
-(energy, peak input, minimum time), ``max_abs_xi2=`` bounds ``abs(xi2)``, and the
-non-paper sequences plan from any start state (velocities allowed) by braking
-first with exact segments.
+(energy, peak input, minimum time), ``max_abs_xi2=`` bounds ``abs(xi2)``, and on
+the paper's system the non-paper sequences plan from any start state (velocities
+allowed) by braking first with exact segments.
 """
 
 from __future__ import annotations
 
-import math
 from typing import Any, cast
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._validation import nonzero_float, positive_float
 from ..batch import BatchPlan
-from ..errors import InfeasibleError, NotAtRestError
+from ..errors import InfeasibleError, NotAtRestError, SolverError
 from ..model import ChainedForm
 from ..plans import Plan
-from ..polynomial import PolynomialSegment
 from ..problem import Problem
-from ..profiles import Profile, get_profile
-from ..segments import Phase
-from ._capabilities import PAPER_MODEL, Capabilities
-from ._registry import plan, register_planner
-from ._switching_options import OBJECTIVES, SEQUENCES, SwitchingOptions, resolve_options
-from ._two_level import BOUND_RTOL, optimised_plan
+from ..profiles import Profile
+from ._capabilities import Capabilities, ModelSet
+from ._level_costs import STEP_INPUTS, slot_displacements
+from ._long_chains import LONG_CHAINS, plan_long_chain
+from ._registry import methods_supporting, plan, register_planner
+from ._switching_check import check_input_bounds, check_landing
+from ._switching_options import (
+    SWITCHING_OBJECTIVES,
+    SWITCHING_SEQUENCES,
+    SwitchingOptions,
+    resolve_options,
+)
+from ._two_level import BOUND_RTOL, PlannedSegments, plan_segments
 
 __all__ = [
-    "OBJECTIVES",
-    "SEQUENCES",
+    "STATE_SWITCHING_CAPABILITIES",
     "STEP_INPUTS",
+    "SWITCHING_OBJECTIVES",
+    "SWITCHING_SEQUENCES",
     "solve_state_switching",
     "state_switching",
     "state_switching_batch",
     "step_displacements",
 ]
 
-#: Moving input of each of the five steps.
-STEP_INPUTS = (2, 1, 2, 1, 2)
+#: Problems per chunk of the vectorised step displacements.
+_CHUNK = 8192
+#: Chains the planner supports: length 3, any order (the profile must support the order),
+#: and the long chains that have a level sequence.
+SWITCHING_MODELS = ModelSet.of(None, (3,)) | LONG_CHAINS
+#: What :func:`solve_state_switching` supports, declared to the registry. Moving starts
+#: are braked on the paper's second-order chain (order 1 has no velocities).
+STATE_SWITCHING_CAPABILITIES = Capabilities(
+    models=SWITCHING_MODELS,
+    moving_start=ModelSet.of((2,), (3,)),
+    batch=ModelSet.of(None, (3,)),
+    bounds=frozenset({"total_duration", "max_input", "max_abs_xi2"}),
+)
 
 
 def step_displacements(start: ArrayLike, goal: ArrayLike, switch_value: float) -> np.ndarray:
@@ -79,63 +98,19 @@ def step_displacements(start: ArrayLike, goal: ArrayLike, switch_value: float) -
     """
     start = np.asarray(start, dtype=np.float64)
     goal = np.asarray(goal, dtype=np.float64)
-    c = float(switch_value)
     lead = np.broadcast_shapes(start.shape[:-1], goal.shape[:-1])
-    # Step-major storage: each step's displacements are contiguous (fast to fill and read).
-    out = np.empty((5, *lead))
-    np.subtract(goal[..., 2], start[..., 2], out=out[1])
-    out[1] /= c
-    np.subtract(c, start[..., 1], out=out[0])
-    out[2] = -c
-    np.subtract(goal[..., 0], start[..., 0], out=out[3])
-    out[3] -= out[1]
-    out[4] = goal[..., 1]
-    return np.moveaxis(out, 0, -1)
-
-
-def _options(
-    switch_value: Any, phase_duration: Any, profile: Profile | str
-) -> tuple[float, float, Profile]:
-    return (
-        nonzero_float(switch_value, "switch_value"),
-        positive_float(phase_duration, "phase_duration"),
-        get_profile(profile),
-    )
-
-
-def _paper_plan(
-    p0: np.ndarray, pf: np.ndarray, c: float, dur: float, prof: Profile
-) -> tuple[Phase, ...]:
-    x1, x2, x3 = float(p0[0]), float(p0[1]), float(p0[2])
-    g1, g2, g3 = float(pf[0]), float(pf[1]), float(pf[2])
-    d3 = (g3 - x3) / c
-    displacements = (c - x2, d3, -c, g1 - x1 - d3, g2)
-    if not all(map(math.isfinite, displacements)):
-        raise ValueError(
-            f"the step displacements overflow ({displacements!r}); rescale the problem or use "
-            "a larger switch_value"
-        )
-    segments = []
-    t = 0.0
-    for moving, disp in zip(STEP_INPUTS, displacements, strict=True):
-        if disp != 0.0:
-            # Values checked above and by the option parsing: skip re-validation (hot path).
-            segments.append(Phase._trusted(moving, t, dur, disp, prof))
-            t += dur
-    return tuple(segments)
-
-
-def _start_state(problem: Problem, sequence: str) -> np.ndarray:
-    """The start as a private copy; moving starts only for the non-paper sequences."""
-    if sequence == "paper" and not problem.start_at_rest:
-        vel = problem.start[problem.model.length :]
-        raise NotAtRestError(
-            f"start must be at rest (velocities zero) for the paper's sequence, got velocities "
-            f"{vel.tolist()}; give the 3 positions only: the paper's sequence plans between "
-            "equilibria, sequence='two_level' (or 'four_phase', 'three_phase') plans from "
-            "moving states"
-        )
-    return np.array(problem.start, dtype=np.float64)
+    start = np.broadcast_to(start, (*lead, 3)).reshape(-1, 3)
+    goal = np.broadcast_to(goal, (*lead, 3)).reshape(-1, 3)
+    c = float(switch_value)
+    # Step-major storage (each step contiguous: fast to fill and to read), filled in chunks
+    # whose temporaries stay small (large fresh arrays cost more to allocate than to fill).
+    out = np.empty((5, start.shape[0]))
+    for lo in range(0, start.shape[0], _CHUNK):
+        a, b = start[lo : lo + _CHUNK], goal[lo : lo + _CHUNK]
+        slots = slot_displacements(c, 0.0, a[:, 1], b[:, 1], b[:, 0] - a[:, 0], b[:, 2] - a[:, 2])
+        for row, value in zip(out[:, lo : lo + _CHUNK], slots, strict=True):
+            row[...] = value
+    return np.moveaxis(out, 0, -1).reshape(*lead, 5)
 
 
 def state_switching(
@@ -167,26 +142,28 @@ def solve_state_switching(
     """State-switching plan: the paper's five steps, or an optimised member of its family.
 
     With the defaults this is exactly the paper's basic maneuver (five steps,
-    ``xi2`` switched to ``c = 1`` then 0, every step 1 s, sinusoidal profile).
+    ``xi2`` switched to ``c = 1`` then 0, every step 1 s, sinusoidal profile), on
+    the problem's chain of length 3 and any order ``k``.
 
     Parameters
     ----------
     problem : Problem
-        The validated problem. On the paper's system the start may move for the
-        non-paper sequences (they brake first); the goal is at rest. Its bounds:
-        ``total_duration`` (s, energy and peak objectives), ``max_input``
-        ``(U1, U2)`` (every plan returned respects them) and ``max_abs_xi2`` (a bound
-        on ``abs(xi2)`` along the whole plan; ``tan`` of the largest allowed angle
-        for the vehicles).
+        The validated problem, on a chain of length 3. On the paper's system the
+        start may move for the non-paper sequences (they brake first); the goal is
+        at rest. Its bounds: ``total_duration`` (s, energy and peak objectives),
+        ``max_input`` ``(U1, U2)`` (every plan returned respects them) and
+        ``max_abs_xi2`` (a bound on ``abs(xi2)`` along the whole plan; ``tan`` of
+        the largest allowed angle for the vehicles).
     switch_value : float or "optimal", default 1.0
         Paper sequence only: level ``c != 0`` of ``xi2`` during step 2; ``"optimal"``
-        chooses it for the objective.
+        chooses it, like the other sequences choose their levels (see ``objective``).
     phase_duration : float, optional
         Equal duration (s) of every phase (default 1 s when no objective is set).
         Excludes ``total_duration``.
     profile : Profile or str, default "sinusoid"
         Rest-to-rest profile of every phase (``"sinusoid"``, ``"min_energy"``,
-        ``"bang_bang"`` or a registered one).
+        ``"bang_bang"`` or a registered one); it must support the chain's order
+        (``"min_energy"`` supports every order, the others 1 to 3).
     sequence : {"paper", "two_level", "four_phase", "three_phase"}
         ``"paper"``: levels ``(c, 0)``; ``"two_level"``: both levels free (the best
         member of the family); ``"four_phase"``: one level at ``xi2_0`` or ``xi2_f``,
@@ -196,15 +173,17 @@ def solve_state_switching(
         / least ``max(abs(u1)/U1, abs(u2)/U2)`` (``U = max_input`` or ``(1, 1)``);
         ``"time"``: the shortest plan under ``max_input``. Defaults to ``"energy"``
         when ``total_duration`` is given, ``"time"`` when only ``max_input`` is given,
-        otherwise equal phases.
+        otherwise equal phases, whose free levels give the plan its least energy
+        (``max_input`` is then checked).
 
     Returns
     -------
     Plan or BatchPlan
         Segments starting at t = 0: :class:`~chainedform.segments.Phase` (and, for a
-        moving start, constant-input :class:`~chainedform.PolynomialSegment` pieces).
-        ``meta`` holds the method, the options, the levels and the goal. A batch
-        problem gives a :class:`~chainedform.BatchPlan`.
+        moving start, constant-input :class:`~chainedform.PolynomialSegment` pieces);
+        no segment when the start is the goal. ``meta`` holds the method, the
+        options, the levels and the goal. A batch problem gives a
+        :class:`~chainedform.BatchPlan`.
 
     Raises
     ------
@@ -213,11 +192,13 @@ def solve_state_switching(
     InfeasibleError
         If the bounds cannot be met; the message gives the smallest bound or
         duration that works.
+    SolverError
+        If rounding would keep the plan off the goal (levels too close).
     ValueError, TypeError
-        For bad option values or combinations.
+        For bad option values or combinations, and for chains longer than 3.
     """
-    if problem.is_batch:
-        return _batch(
+    if problem.model.length != 3:
+        return _solve_long_chain(
             problem,
             switch_value=switch_value,
             phase_duration=phase_duration,
@@ -226,91 +207,107 @@ def solve_state_switching(
             objective=objective,
         )
     opts = resolve_options(
+        problem,
         sequence=sequence,
         objective=objective,
         profile=profile,
         switch_value=switch_value,
         phase_duration=phase_duration,
-        total_duration=problem.total_duration,
-        max_input=problem.max_input,
-        max_abs_xi2=problem.max_abs_xi2,
     )
-    z0 = _start_state(problem, opts.sequence)
-    pf = problem.goal_positions
-    goal_state = [float(pf[0]), float(pf[1]), float(pf[2]), 0.0, 0.0, 0.0]
+    if problem.is_batch:
+        return _batch(problem, opts, sequence=sequence, objective=objective)
+    model = problem.model
+    z0 = np.array(problem.start, dtype=np.float64)  # a private copy, owned by the plan
+    start = z0.tolist()
+    goal = problem.goal.tolist()
+    meta = _meta(opts, goal)
+    if start == goal:
+        _check_xi2(opts, abs(start[1]))
+        return Plan._trusted(z0, (), meta, model)
+    if opts.sequence == "paper" and not problem.start_at_rest:
+        raise NotAtRestError(
+            f"start must be at rest (velocities zero) for the paper's sequence, got derivatives "
+            f"{start[3:]}; give the 3 positions only: the paper's sequence plans between "
+            "equilibria, sequence='two_level' (or 'four_phase', 'three_phase') plans from "
+            "moving states"
+        )
+    planned = plan_segments(opts, z0, goal[:3], moving=not problem.start_at_rest)
+    if not opts.is_paper_default:
+        meta["levels"] = [planned.levels.s1, planned.levels.s2]
+        if opts.sequence == "paper":
+            meta["switch_value"] = planned.levels.s1
+    result = Plan._trusted(z0, planned.segments, meta, model)
+    _check(result, planned, opts, goal[:3])
+    return result
+
+
+def _meta(opts: SwitchingOptions, goal: list[float]) -> dict[str, Any]:
     if opts.is_paper_default:
-        assert isinstance(opts.switch_value, float) and opts.phase_duration is not None
-        if opts.max_abs_xi2 is not None:
-            need = max(abs(opts.switch_value), abs(float(z0[1])), abs(float(pf[1])))
-            if need > opts.max_abs_xi2:
-                raise InfeasibleError(
-                    f"max_abs_xi2={opts.max_abs_xi2!r} is too small for the paper's sequence "
-                    f"with switch_value={opts.switch_value!r}: xi2 reaches {need!r}; the "
-                    f"smallest bound that works is max_abs_xi2={need!r}"
-                )
-        segments = _paper_plan(z0[:3], pf, opts.switch_value, opts.phase_duration, opts.profile)
         meta: dict[str, Any] = {
             "method": "state_switching",
             "switch_value": opts.switch_value,
             "phase_duration": opts.phase_duration,
-            "goal": goal_state,
+            "goal": goal,
         }
         if opts.profile.name != "sinusoid":
             meta["profile"] = opts.profile.name
         if opts.max_abs_xi2 is not None:
             meta["max_abs_xi2"] = opts.max_abs_xi2
-        return Plan._trusted(z0, segments, meta)
-    segs, levels = optimised_plan(opts, z0, pf)
-    meta = {"method": "state_switching", **opts.meta(), "goal": goal_state}
-    meta["levels"] = [levels.s1, levels.s2]
-    if opts.sequence == "paper":
-        meta["switch_value"] = levels.s1
-    # z0 is a private finite copy and the segments are contiguous from t = 0 (rest_part
-    # and brake chain them): skip the re-validation
-    result = Plan._trusted(z0, tuple(segs), meta)
-    _check_bounds(result, opts)
-    return result
+        return meta
+    return {"method": "state_switching", **opts.meta(), "goal": goal}
 
 
-def _check_bounds(plan: Plan, opts: SwitchingOptions) -> None:
-    """Defensive: the exact peaks respect ``max_input`` (rounding slack only)."""
+def _check_xi2(opts: SwitchingOptions, largest: float) -> None:
+    b = opts.max_abs_xi2
+    if b is not None and largest > b:
+        raise InfeasibleError(
+            f"max_abs_xi2={b!r} is too small: xi2 is {largest!r} at the start; the smallest "
+            f"bound that works is max_abs_xi2={largest!r}"
+        )
+
+
+def _check(
+    result: Plan, planned: PlannedSegments, opts: SwitchingOptions, goal: list[float]
+) -> None:
+    """The plan reaches the goal and keeps every bound (rounding slack only), or raises."""
+    top = check_landing(planned.rest_start, planned.rest_phases, goal)
+    if opts.max_abs_xi2 is not None:
+        top = max(
+            [top, abs(float(result.start[1]))] + [abs(float(z[1])) for z in planned.brake_states]
+        )
+        if top > opts.max_abs_xi2 * (1.0 + BOUND_RTOL):  # pragma: no cover - levels are in the box
+            raise SolverError(f"internal error: |xi2| reaches {top!r} > {opts.max_abs_xi2!r}")
     if opts.max_input is not None:
-        u1, u2 = opts.max_input
-        peak1 = peak2 = 0.0
-        others = False
-        for seg in plan.segments:
-            if type(seg) is Phase:
-                value = seg.profile.peak_coefficient * abs(seg.displacement) / seg.duration**2
-                if seg.input == 1:
-                    peak1 = max(peak1, value)
-                else:
-                    peak2 = max(peak2, value)
-            elif type(seg) is PolynomialSegment and seg.u1.size == 1 and seg.u2.size == 1:
-                # constant inputs (the brake pieces): the peaks are the inputs themselves
-                peak1 = max(peak1, abs(float(seg.u1[0])))
-                peak2 = max(peak2, abs(float(seg.u2[0])))
-            else:
-                others = True
-        if others:
-            peaks = plan.peak_inputs()
-            peak1, peak2 = max(peak1, float(peaks[0])), max(peak2, float(peaks[1]))
-        if peak1 > u1 * (1.0 + BOUND_RTOL) or peak2 > u2 * (1.0 + BOUND_RTOL):  # pragma: no cover
-            raise AssertionError(f"internal error: peaks {[peak1, peak2]} exceed {opts.max_input}")
+        check_input_bounds(result.peak_inputs(), opts.max_input, BOUND_RTOL)
+
+
+def _solve_long_chain(problem: Problem, **options: Any) -> Plan:
+    """Chains of length 4 and more: the level sequences of :mod:`._long_chains`."""
+    if problem.model not in LONG_CHAINS:
+        others = [m for m in methods_supporting(problem.model) if m != "state_switching"]
+        raise ValueError(
+            f"state_switching has no level sequence for {problem.model} (it plans length 3 "
+            f"with any order, order 1 with any length, and length 4 with order 2 or 3); "
+            f"methods for it: {', '.join(others) or 'none'}"
+        )
+    if problem.is_batch:
+        raise ValueError(
+            f"state_switching plans {problem.model} one problem at a time; call it per problem"
+        )
+    if problem.is_trivial:
+        meta = {"method": "state_switching", "goal": problem.goal.tolist()}
+        return Plan._trusted(np.array(problem.start), (), meta, problem.model)
+    return plan_long_chain(problem, **options)
 
 
 def _batch(
-    problem: Problem,
-    *,
-    switch_value: float | str | None,
-    phase_duration: float | None,
-    profile: Profile | str,
-    sequence: str,
-    objective: str | None,
+    problem: Problem, opts: SwitchingOptions, *, sequence: str, objective: str | None
 ) -> BatchPlan:
     """Vectorised plans of the paper's sequence with equal phases for ``N`` problems.
 
-    ``batch[i]`` equals the plan of problem ``i``. The optimised options differ in
-    structure between problems, so they are planned one problem at a time.
+    ``batch[i]`` equals the plan of problem ``i`` (a problem whose start is its goal
+    has no step). The optimised options differ in structure between problems, so
+    they are planned one problem at a time.
     """
     extra = {
         "sequence": sequence != "paper",
@@ -318,7 +315,7 @@ def _batch(
         "total_duration": problem.total_duration is not None,
         "max_input": problem.max_input is not None,
         "max_abs_xi2": problem.max_abs_xi2 is not None,
-        "switch_value='optimal'": switch_value == "optimal",
+        "switch_value='optimal'": opts.switch_value == "optimal",
     }
     given = [k for k, v in extra.items() if v]
     if given:
@@ -331,23 +328,29 @@ def _batch(
             "start must be at rest (velocities zero) for batch planning; give the 3 "
             "positions per problem"
         )
-    c, dur, prof = _options(
-        1.0 if switch_value is None else switch_value,
-        1.0 if phase_duration is None else phase_duration,
-        profile,
-    )
+    c, dur = opts.switch_value, opts.phase_duration
+    assert isinstance(c, float) and dur is not None
     p0, pf = problem.start_positions, problem.goal_positions
     disp = step_displacements(p0, pf, c)
+    # start = goal (both at rest): steps 2 and 4 vanish and xi2 returns; no step at all
+    trivial = disp[:, 1] == 0.0
+    if trivial.any():
+        trivial &= (disp[:, 3] == 0.0) & (p0[:, 1] == pf[:, 1])
+        disp[trivial] = 0.0
     meta = {"method": "state_switching", "switch_value": c, "phase_duration": dur}
+    if opts.profile.name != "sinusoid":
+        meta["profile"] = opts.profile.name
     # Shared step durations: BatchPlan drops the steps whose displacement is exactly 0,
     # as the scalar planner does.
-    return BatchPlan(p0, STEP_INPUTS, (prof,) * 5, disp, np.full(5, dur), meta=meta)
+    return BatchPlan(
+        p0, STEP_INPUTS, (opts.profile,) * 5, disp, np.full(5, dur), meta=meta, model=problem.model
+    )
 
 
 def state_switching_batch(
     start: ArrayLike, goal: ArrayLike, *, model: ChainedForm | None = None, **options: Any
 ) -> BatchPlan:
-    """Vectorised state switching for ``N`` problems (``(N, 3)`` or ``(N, 6)`` arrays).
+    """Vectorised state switching for ``N`` problems (``(N, 3)`` or ``(N, 3 k)`` arrays).
 
     ``batch[i]`` equals ``state_switching(start[i], goal[i], ...)``.
     """
@@ -360,12 +363,9 @@ register_planner(
     "state_switching",
     solve_state_switching,
     options={"switch_value", "phase_duration", "profile", "sequence", "objective"},
-    capabilities=Capabilities(
-        models=PAPER_MODEL,
-        moving_start=PAPER_MODEL,
-        batch=PAPER_MODEL,
-        bounds=frozenset({"total_duration", "max_input", "max_abs_xi2"}),
-    ),
+    capabilities=STATE_SWITCHING_CAPABILITIES,
     summary="state switching: the paper's five steps, or levels/time split optimised "
-    "(sequence=, objective=, max_input=, max_abs_xi2=; any start)",
+    "(sequence=, objective=, max_input=, max_abs_xi2=); chains of length 3, any order; "
+    "level sequences for order 1 of any length and orders 2-3 of length 4; "
+    "moving starts on the paper's system",
 )
