@@ -3,7 +3,8 @@
 Run ``python benchmarks/family.py`` (``make bench``); prints the tables and writes
 ``docs/family_table.md``. Problems: the paper's example and 1,000 random rest-to-rest
 problems (seed 2026; xi1, xi3 uniform in [-3, 3], xi2 in [-1, 1]), plus 200 random
-moving starts (velocities uniform in [-1, 1]) for the any-start rows.
+moving starts (velocities uniform in [-1, 1]) for the any-start rows, on the paper's
+second-order chain; then the chains of order 1 and 3 (length 3).
 """
 
 from __future__ import annotations
@@ -29,9 +30,9 @@ SEED = 2026
 OUT = Path(__file__).resolve().parent.parent / "docs" / "family_table.md"
 
 
-def _paper_equal(start: Any, goal: Any, prof: str, total: float) -> cf.Plan:
-    n = len(cf.plan(start, goal, profile=prof))
-    return cf.plan(start, goal, profile=prof, phase_duration=total / max(n, 1))
+def _paper_equal(start: Any, goal: Any, prof: str, total: float, **kw: Any) -> cf.Plan:
+    n = len(cf.plan(start, goal, profile=prof, **kw))
+    return cf.plan(start, goal, profile=prof, phase_duration=total / max(n, 1), **kw)
 
 
 VARIANTS = {
@@ -137,6 +138,25 @@ def main() -> int:
             if opt > _paper_equal(s, g, prof, T).energy() * (1 + 1e-9):
                 worse += 1
 
+    # 1b. equal phases of 1 s: the levels of least energy for the plan returned
+    rows = []
+    for name, kw in (
+        ("paper, c = 1", {}),
+        ("paper, switch_value='optimal'", {"switch_value": "optimal"}),
+        ("four phases", {"sequence": "four_phase"}),
+        ("two levels", {"sequence": "two_level"}),
+    ):
+        row = [name]
+        for prof in PROFILES:
+            plan = cf.plan(*PAPER, profile=prof, phase_duration=1.0, **kw)
+            row.append(f"{plan.energy():.4g} ({plan.duration:g} s)")
+        rows.append(row)
+    sections.append(
+        "### Equal phases of 1 s on the paper's example\n\n"
+        "Free levels give the plan returned its least energy (more phases can pay: each costs "
+        "e D^2 / T^3 with the same T).\n\n" + _md_table(["plan", *PROFILES], rows)
+    )
+
     # 2. minimum time under |u1|, |u2| <= 1
     rows = []
     for name, fn in TIME_VARIANTS.items():
@@ -189,7 +209,48 @@ def main() -> int:
         worst = max(worst, err / (1 + float(np.max(np.abs(p.boundary_states)))))
         ok += int(np.all(p.peak_inputs() <= 1 + 1e-9))
 
-    # 5. latency
+    # 5. other orders
+    rows = []
+    for order in (1, 2, 3):
+        model = cf.ChainedForm(order, 3)
+        row = [str(order)]
+        for prof in ("sinusoid", "min_energy"):
+            paper = _paper_equal(*PAPER, prof, T, model=model)
+            best = cf.plan(
+                *PAPER, model=model, profile=prof, sequence="two_level", total_duration=T
+            )
+            row += [f"{paper.energy():.4g}", f"{best.energy():.4g}"]
+        fast = cf.plan(
+            *PAPER, model=model, profile="bang_bang", sequence="two_level", max_input=BOUNDS
+        )
+        slow = cf.plan(*PAPER, model=model, profile="bang_bang", max_input=BOUNDS)
+        ratios = []
+        for s, g in problems[:200]:
+            a = cf.plan(s, g, model=model, sequence="two_level", total_duration=T).energy()
+            ratios.append(a / _paper_equal(s, g, "sinusoid", T, model=model).energy())
+        row += [f"{slow.duration:.4f}", f"{fast.duration:.4f}", f"{statistics.median(ratios):.3f}"]
+        rows.append(row)
+    sections.append(
+        "### Chains of order k (length 3), paper's example\n\n"
+        "Energy for T = 4 s (paper's five steps with equal phases, and two levels with the "
+        "best split), minimum time under |u1|, |u2| <= 1 (bang-bang), and the median energy "
+        "ratio two levels / paper on 200 random problems (sinusoid).\n\n"
+        + _md_table(
+            [
+                "order k",
+                "paper (sinusoid)",
+                "two levels (sinusoid)",
+                "paper (min_energy)",
+                "two levels (min_energy)",
+                "min. time, paper [s]",
+                "min. time, two levels [s]",
+                "random: median ratio",
+            ],
+            rows,
+        )
+    )
+
+    # 6. latency
     lat_problems = problems[:300]
     lat_rows = [
         ["paper five steps (default)", _latency(lambda s, g: cf.plan(s, g), lat_problems, 3)],
@@ -239,6 +300,21 @@ def main() -> int:
                 lambda z, g: cf.plan(z, g, sequence="two_level", total_duration=8.0), moving[:30]
             ),
         ],
+        *(
+            [
+                f"order {k}: {name}",
+                _latency(
+                    lambda s, g, k=k, kw=kw: cf.plan(s, g, model=cf.ChainedForm(k, 3), **kw),
+                    lat_problems,
+                ),
+            ]
+            for k in (1, 3)
+            for name, kw in (
+                ("paper five steps", {}),
+                ("two levels, energy, T = 4", {"sequence": "two_level", "total_duration": T}),
+                ("two levels, time, bounds (1, 1)", {"sequence": "two_level", "max_input": BOUNDS}),
+            )
+        ),
     ]
     sections.append(
         "### Planning latency (median per plan, this machine)\n\n"
@@ -252,9 +328,10 @@ def main() -> int:
         f"{N_RANDOM} problems x 3 profiles): {worse} exceptions",
         f"any start ({N_MOVING} random moving starts, time-optimal under (1, 1)): "
         f"{ok}/{N_MOVING} within the bounds, worst closed-form end error {worst:.1e} (relative)",
-        f"planning latency target <= 100 us (scalar): paper default {lat_rows[0][1]:.0f} us, "
+        f"planning latency (scalar): paper default {lat_rows[0][1]:.0f} us, "
         f"two levels {lat_rows[2][1]:.0f} us (energy) / {lat_rows[3][1]:.0f} us (peak) / "
-        f"{lat_rows[4][1]:.0f} us (time)",
+        f"{lat_rows[4][1]:.0f} us (time); orders 1 and 3, paper default "
+        f"{lat_rows[8][1]:.0f} / {lat_rows[11][1]:.0f} us (target <= 100 us)",
     ]
     text = (
         "<!-- generated by benchmarks/family.py (make bench); do not edit by hand -->\n"

@@ -171,39 +171,3 @@ def test_stopping_xi2_beyond_the_bound_is_infeasible_with_a_clear_message() -> N
             max_input=(1, 1),
             max_abs_xi2=1.0,
         )
-
-
-def test_constant_flow_matches_the_polynomial_segment() -> None:
-    from chainedform.planners._any_start import constant_flow
-
-    z0 = np.array([0.3, -0.4, 1.2, 0.7, -0.2, 0.5])
-    seg = cf.PolynomialSegment.constant(0.0, 1.7, (0.6, -1.1))
-    np.testing.assert_allclose(
-        constant_flow(z0, (0.6, -1.1), 1.7),
-        seg.flow(z0, np.array([1.7]))[0],
-        rtol=1e-14,
-        atol=1e-14,
-    )
-
-
-def test_brake_fast_paths_build_what_the_constructors_build() -> None:
-    from chainedform.planners._any_start import _constant_segment, _u2_phase_end
-    from chainedform.planners._two_level import _segment_energy
-    from chainedform.polynomial import PolynomialSegment
-    from chainedform.segments import Phase
-
-    rng = np.random.default_rng(3)
-    for k in range(200):
-        t, tau = float(rng.uniform(0, 5)), float(rng.uniform(1e-3, 5))
-        u = (float(rng.normal()), 0.0) if k % 2 else (0.0, float(rng.normal()))
-        fast, ref = _constant_segment(t, tau, *u), PolynomialSegment.constant(t, tau, u)
-        assert fast.to_dict() == ref.to_dict()
-        assert not fast.u1.flags.writeable and not fast.u2.flags.writeable
-        # T (u1^2 + u2^2) is exactly what the polynomial integration gives for degree 0.
-        assert _segment_energy(fast) == ref.energy()
-        prof = cf.get_profile(("sinusoid", "min_energy", "bang_bang")[k % 3])
-        phase = Phase(2, t, tau, float(rng.normal()), prof)
-        z = rng.normal(size=6)
-        np.testing.assert_array_equal(
-            _u2_phase_end(z, phase), phase.flow(z, np.array([phase.duration]))[0]
-        )

@@ -303,32 +303,7 @@ def test_energy_under_bounds_is_feasible_and_between_the_extremes(
     assert _landing_error(plan, goal) <= 1e-9 * _scale(plan, start, goal)
 
 
-# ------------------------------------------------------------------ fast paths
-@pytest.mark.parametrize("seed", range(6))
-def test_vectorised_line_grid_is_the_brute_force_cost_bit_for_bit(seed: int) -> None:
-    from chainedform.planners._level_costs import _UNIT_GRID
-    from chainedform.planners._line_search import _line_grid_costs
-
-    rng = np.random.default_rng(seed)
-    x2, g2 = rng.uniform(-1, 1, 2)
-    d1, d3 = rng.uniform(-3, 3, 2)
-    which = [0, 1, 0, 0, 1, 1]
-    b = 1.2 if seed % 2 else math.inf
-    fixed = np.array([x2, g2, -min(b, 2.0), min(b, 2.0), -min(b, 2.0), min(b, 2.0)])
-    y = fixed[:, None] + 3.0 * _UNIT_GRID
-    if math.isfinite(b):
-        y = np.clip(y, -b, b)  # clipped grids repeat the bound: s1 == s2 on whole stretches
-    w = (1.0, 1.0) if seed < 3 else (0.7, 1.3)
-    s1 = np.where(np.array(which)[:, None] == 0, fixed[:, None], y)
-    s2 = np.where(np.array(which)[:, None] == 0, y, fixed[:, None])
-    brute = cost(displacements(s1, s2, x2, g2, d1, d3), *w)
-    brute[s1 == s2] = np.inf
-    for small in (True, False):  # the stacked pass and the general one
-        fast = _line_grid_costs(which, fixed, y, x2, g2, d1, d3, *w, small)
-        # Same IEEE operations in the same order: identical, not merely close.
-        np.testing.assert_array_equal(fast, brute)
-
-
+# ------------------------------------------------------------------ level search
 @settings(max_examples=60, deadline=None)
 @given(
     x2=level,

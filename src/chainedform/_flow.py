@@ -157,7 +157,7 @@ def pieces_flow(
             mask |= flat < lo
         if np.any(mask):
             x = (flat[mask] - lo) / piece.duration
-            out[mask] = qp.evaluate(coeffs, piece.w, x[None, :]).T
+            out[mask] = qp.evaluate_rows(coeffs, piece.w, x).T
         if idx < last:
             z = qp.at_one(coeffs, piece.w)
     return out.reshape(*tau.shape, model.n_states)

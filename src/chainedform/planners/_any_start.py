@@ -17,8 +17,11 @@ From ``z = (x1, x2, x3, v1, v2, v3)``:
    ``v* = (v3 - c0 v1) / (c1 - c0)``.
 
 Every piece is a :class:`~chainedform.polynomial.PolynomialSegment` of degree 0
-or a :class:`~chainedform.segments.Phase`, each with an exact flow, so the whole
-plan stays closed-form. The rest-to-rest part then starts from the final state.
+or a :class:`~chainedform.segments.Phase`, each with an exact flow (the state
+after each piece is the segment's own ``end_state``), so the whole plan stays
+closed-form. The rest-to-rest part then starts from the final state. This is
+the paper's second-order chain of length 3 (order 1 has no velocities; order 3
+would need its accelerations braked too).
 """
 
 from __future__ import annotations
@@ -30,11 +33,14 @@ import numpy as np
 
 from .._validation import FloatArray
 from ..errors import InfeasibleError
+from ..model import SECOND_ORDER
 from ..polynomial import PolynomialSegment
 from ..profiles import Profile
 from ..segments import Phase, Segment
+from ._switching_check import TINY_SCALE
+from ._timing import min_time_split
 
-__all__ = ["DIRECT_LEVEL_MAX", "BrakeSpec", "brake", "brake_piece_count", "constant_flow"]
+__all__ = ["DIRECT_LEVEL_MAX", "BrakeSpec", "brake", "brake_piece_count"]
 
 #: Without ``max_abs_xi2``, stop at the level ``v3 / v1`` only when ``abs(v3 / v1)`` is at
 #: most this (about 76 degrees for the vehicles); otherwise use the two-level route.
@@ -47,28 +53,35 @@ class BrakeSpec:
 
     ``duration``: every piece lasts this long (s), at least its bound-limited
     minimum when ``max_input`` is given; ``None``: each piece at that minimum
-    (``max_input`` required).
+    (``max_input`` required). ``peak_coefficient`` is the profile's at order 2.
     """
 
     duration: float | None
     max_input: tuple[float, float] | None
     bound: float | None
     profile: Profile
+    peak_coefficient: float
 
 
-def _pieces(z: FloatArray, bound: float | None) -> list[tuple[str, float]]:
-    """The brake pieces ``(kind, target)`` for state ``z`` (targets fixed later)."""
-    v1, v2, v3 = float(z[3]), float(z[4]), float(z[5])
-    out: list[tuple[str, float]] = []
+def _velocities(z: FloatArray) -> tuple[float, float, float]:
+    """``(v1, v2, v3)``, those below ``TINY_SCALE`` (no brake duration resolves them) as 0."""
+    v1, v2, v3 = (float(v) if abs(v) > TINY_SCALE else 0.0 for v in z[3:6])
+    return v1, v2, v3
+
+
+def _pieces(z: FloatArray, bound: float | None) -> list[str]:
+    """The kinds of brake pieces for state ``z`` (none if it is at rest up to ``TINY_SCALE``)."""
+    v1, v2, v3 = _velocities(z)
+    out: list[str] = []
     if v2 != 0.0:
-        out.append(("stop2", 0.0))
+        out.append("stop2")
     if v1 == 0.0 and v3 == 0.0:
         return out
     b = DIRECT_LEVEL_MAX if bound is None else bound
     if v1 != 0.0 and abs(v3) <= b * abs(v1):
-        out.extend([("move2", v3 / v1), ("stop1", 0.0)])
+        out.extend(["move2", "stop1"])
     else:
-        out.extend([("accel1", 0.0), ("move2", 0.0), ("stop1", 0.0)])
+        out.extend(["accel1", "move2", "stop1"])
     return out
 
 
@@ -97,8 +110,14 @@ def _stop2_duration(x2: float, v2: float, spec: BrakeSpec) -> float:
     return tau
 
 
-def brake(z0: FloatArray, spec: BrakeSpec, t0: float = 0.0) -> tuple[list[Segment], FloatArray]:
-    """Segments from ``z0`` (shape ``(6,)``) to a state at rest, and that state.
+def brake(
+    z0: FloatArray, spec: BrakeSpec, t0: float = 0.0
+) -> tuple[list[Segment], list[FloatArray]]:
+    """Segments from a moving state ``z0`` (shape ``(6,)``) to rest, and the state after each.
+
+    The last state is at rest; no segment when ``z0`` is at rest up to ``TINY_SCALE``
+    (then the only state is ``z0`` with those velocities zeroed). Every piece moves
+    ``xi2`` monotonically (or not at all), so ``abs(xi2)`` is largest at a piece boundary.
 
     Raises
     ------
@@ -107,54 +126,47 @@ def brake(z0: FloatArray, spec: BrakeSpec, t0: float = 0.0) -> tuple[list[Segmen
     """
     z = np.array(z0, dtype=np.float64)
     segments: list[Segment] = []
+    states: list[FloatArray] = []
     t = t0
     u1_bound = None if spec.max_input is None else spec.max_input[0]
-    u2_bound = None if spec.max_input is None else spec.max_input[1]
 
     def piece_duration(tau_min: float) -> float:
-        if spec.duration is None:
-            return tau_min
-        return max(spec.duration, tau_min)
+        return tau_min if spec.duration is None else max(spec.duration, tau_min)
 
-    def push(seg: Segment, u: tuple[float, float] | None = None) -> None:
+    def push(seg: Segment) -> None:
         nonlocal z, t
         segments.append(seg)
-        if u is not None:
-            z = constant_flow(z, u, seg.duration)
-        elif type(seg) is Phase and seg.input == 2:
-            z = _u2_phase_end(z, seg)
-        else:  # pragma: no cover - every brake Phase moves xi2
-            z = seg.flow(z, np.array([seg.duration]))[0]
+        z = seg.end_state(z, model=SECOND_ORDER)
+        states.append(z)
         t = seg.end
 
     def move2(level: float) -> None:
         disp = level - float(z[1])
         if disp != 0.0:
-            # min_duration(profile, disp, U2) without re-resolving the profile (a Protocol
-            # isinstance check costs more than the planning step itself)
             tau_min = (
                 0.0
-                if u2_bound is None
-                else math.sqrt(spec.profile.peak_coefficient * abs(float(disp)) / u2_bound)
+                if spec.max_input is None
+                else float(
+                    min_time_split(
+                        np.array([disp]), (2,), spec.max_input, spec.peak_coefficient, 2
+                    )[0]
+                )
             )
-            dur = piece_duration(tau_min)
-            if 0.0 < dur < math.inf and math.isfinite(disp) and math.isfinite(t):
-                push(Phase._trusted(2, float(t), float(dur), float(disp), spec.profile))
-            else:
-                push(Phase(2, t, dur, disp, spec.profile))
-            z[1] = level
+            push(Phase(2, t, piece_duration(tau_min), disp, spec.profile))
+            z[1] = level  # exactly (the flow gives it up to rounding)
 
     def u1_constant(dv: float) -> None:
         if dv != 0.0:
-            tau_min = 0.0 if u1_bound is None else abs(dv) / u1_bound
-            tau = piece_duration(tau_min)
-            push(_constant_segment(t, tau, dv / tau, 0.0), (dv / tau, 0.0))
+            tau = piece_duration(0.0 if u1_bound is None else abs(dv) / u1_bound)
+            push(PolynomialSegment.constant(t, tau, (_rate(dv, tau, u1_bound), 0.0)))
 
-    kinds = [kind for kind, _ in _pieces(z, spec.bound)]
+    kinds = _pieces(z, spec.bound)
+    z[3:6] = _velocities(z)
     if "stop2" in kinds:
         v2 = float(z[4])
         tau = _stop2_duration(float(z[1]), v2, spec)
-        push(_constant_segment(t, tau, 0.0, -v2 / tau), (0.0, -v2 / tau))
+        u2_bound = None if spec.max_input is None else spec.max_input[1]
+        push(PolynomialSegment.constant(t, tau, (0.0, _rate(-v2, tau, u2_bound))))
         z[4] = 0.0  # exactly zero (the flow gives it up to rounding)
     if "accel1" in kinds:
         c0 = float(z[1])
@@ -168,73 +180,19 @@ def brake(z0: FloatArray, spec: BrakeSpec, t0: float = 0.0) -> tuple[list[Segmen
     if "stop1" in kinds:
         u1_constant(-float(z[3]))
         z[3] = z[5] = 0.0  # exactly at rest (the flow gives it up to rounding)
-    return segments, z
+    return segments, states or [z]
 
 
-def _u2_phase_end(z: FloatArray, seg: Phase) -> FloatArray:
-    """``seg.flow(z, [T])[0]`` for a ``u2`` phase, in floats (the same arithmetic).
+def _rate(change: float, tau: float, bound: float | None) -> float:
+    """The constant input that changes a velocity by ``change`` in ``tau`` s, within ``bound``.
 
-    ``single_input_flow`` with ``moving = 2`` at ``tau = T`` (``s = T / T = 1``):
-    ``xi1``, ``xi3`` drift, ``xi2 += xi2'(0) T + D p(1)``, ``xi2' += D p'(1) / T``.
+    At the bound-limited duration the input is the bound itself (``change / tau`` could
+    round above it for tiny velocities).
     """
-    x1, x2, x3, v1, v2, v3 = z.tolist()
-    tau = seg.duration
-    one = np.array([1.0])
-    p1 = float(seg.profile.position(one)[0])
-    dp1 = float(seg.profile.velocity(one)[0])
-    d = seg.displacement
-    return np.array(
-        [x1 + v1 * tau, x2 + v2 * tau + d * p1, x3 + v3 * tau, v1, v2 + d * dp1 / tau, v3]
-    )
-
-
-def _constant_segment(start: float, duration: float, u1: float, u2: float) -> PolynomialSegment:
-    """``PolynomialSegment.constant(start, duration, (u1, u2))`` without re-validation.
-
-    Builds exactly what the validating constructor stores (float times, read-only float64
-    coefficient arrays of length 1) when the numbers are finite and the duration positive;
-    otherwise the constructor runs (and raises its readable error).
-    """
-    start, duration, u1, u2 = float(start), float(duration), float(u1), float(u2)
-    if not (
-        0.0 < duration < math.inf
-        and math.isfinite(start)
-        and math.isfinite(u1)
-        and math.isfinite(u2)
-    ):
-        return PolynomialSegment.constant(start, duration, (u1, u2))
-    seg = object.__new__(PolynomialSegment)
-    c1 = np.array([u1])
-    c2 = np.array([u2])
-    c1.setflags(write=False)
-    c2.setflags(write=False)
-    setter = object.__setattr__
-    setter(seg, "start", start)
-    setter(seg, "duration", duration)
-    setter(seg, "u1", c1)
-    setter(seg, "u2", c2)
-    return seg
-
-
-def constant_flow(z: FloatArray, u: tuple[float, float], tau: float) -> FloatArray:
-    """Exact state after ``tau`` s of constant inputs ``u`` from ``z`` (shape ``(6,)``).
-
-    ``xi3'' = xi2(t) u1`` with ``xi2(t) = x2 + v2 t + u2 t**2 / 2`` integrates to
-    ``xi3' = v3 + u1 (x2 t + v2 t**2 / 2 + u2 t**3 / 6)`` and once more for ``xi3``.
-    """
-    x1, x2, x3, v1, v2, v3 = (float(v) for v in z)
-    u1, u2 = u
-    t2, t3 = tau * tau, tau * tau * tau
-    return np.array(
-        [
-            x1 + v1 * tau + 0.5 * u1 * t2,
-            x2 + v2 * tau + 0.5 * u2 * t2,
-            x3 + v3 * tau + u1 * (0.5 * x2 * t2 + v2 * t3 / 6.0 + u2 * t3 * tau / 24.0),
-            v1 + u1 * tau,
-            v2 + u2 * tau,
-            v3 + u1 * (x2 * tau + 0.5 * v2 * t2 + u2 * t3 / 6.0),
-        ]
-    )
+    u = change / tau
+    if bound is not None and abs(u) > bound:
+        return math.copysign(bound, change)
+    return u
 
 
 def _second_level(c0: float, bound: float | None) -> float:

@@ -1,44 +1,182 @@
 """Private: the five slot displacements of a two-level plan and their weighted cost.
 
-See :mod:`chainedform.planners._levels` for the derivation.
+Rest to rest, with ``D1 = xi1_f - xi1_0`` and ``D3 = xi3_f - xi3_0``, the
+two-level form moves ``xi2`` through the levels ``x2 -> s1 -> s2 -> g2`` with
+``u2`` phases and moves ``xi1`` by ``d1`` at ``xi2 = s1`` and by ``d2`` at
+``xi2 = s2`` with ``u1`` phases. At a level ``s`` held from rest,
+``(xi3 - s xi1)^(k) = 0`` on a chain of any order ``k``, so ``xi3`` moves by ``s``
+times the displacement of ``xi1``::
+
+    d1 + d2 = D1,   s1 d1 + s2 d2 = D3   =>   d1 = (D3 - s2 D1) / (s1 - s2)
+
+and the five slots (inputs :data:`STEP_INPUTS`) move by
+``(s1 - x2, d1, s2 - s1, d2, g2 - s2)``; the paper's five steps are
+``(s1, s2) = (c, 0)``. A phase of displacement ``D`` costs ``abs(D)**(1/k)``
+in every objective with an optimal time split (see :mod:`._timing`), so a plan
+costs ``J = sum_i w_i abs(D_i)**(1/k)``.
+
+:func:`slot_displacements` and :func:`weighted_cost` use arithmetic operators
+only, so the same code serves one plan (floats), a batch of plans and a search
+grid (arrays).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import Any, NamedTuple
 
 import numpy as np
 
 from .._validation import FloatArray
 
-__all__ = ["INPUTS", "MAX_DISPLACEMENT", "LevelChoice", "cost", "displacements"]
+__all__ = [
+    "MAX_DISPLACEMENT",
+    "STEP_INPUTS",
+    "LevelChoice",
+    "choice_of",
+    "cost",
+    "displacements",
+    "grid_costs",
+    "magnitude_cost",
+    "point_cost",
+    "single_level_displacements",
+    "slot_displacements",
+    "weighted_cost",
+]
 
-#: Moving input of the five slots of the two-level form.
-INPUTS = (2, 1, 2, 1, 2)
-
-_GRID = 97
-# normalised search grid on [-1, 1], denser near 0 (the fixed level, where the u1 terms
-# vary like 1 / sqrt(|s1 - s2|))
-_UNIT_GRID = np.concatenate(
-    [
-        -(np.linspace(0.0, 1.0, _GRID // 2 + 1) ** 2)[::-1],
-        np.linspace(0.0, 1.0, _GRID // 2 + 1)[1:] ** 2,
-    ]
-)
+#: Moving input of the five slots (the paper's five steps): ``u2, u1, u2, u1, u2``.
+STEP_INPUTS = (2, 1, 2, 1, 2)
 #: Largest displacement accepted in a phase; beyond it durations and energies overflow.
 MAX_DISPLACEMENT = 1e100
-_KEEP = 2
+
+Slots = tuple[float, float, float, float, float]
 
 
-@dataclass(frozen=True)
-class LevelChoice:
-    """Levels ``(s1, s2)`` and the five slot displacements they give (zeros are dropped later)."""
+class LevelChoice(NamedTuple):
+    """Levels ``(s1, s2)``, the five slot displacements they give and their cost.
+
+    ``cost`` is the figure the choice minimised (``J`` of :func:`weighted_cost`, or
+    the equal-phase energy figure of :mod:`._switching_equal`). Zero slots are
+    dropped when the phases are built.
+    """
 
     s1: float
     s2: float
-    displacements: tuple[float, float, float, float, float]
+    displacements: Slots
     cost: float
+
+
+def slot_displacements(s1: Any, s2: Any, x2: Any, g2: Any, d1_total: Any, d3_total: Any) -> Any:
+    """The five slot displacements for levels ``s1 != s2``.
+
+    Floats or arrays (broadcast); returns a 5-tuple of the same kind. With
+    ``s2 = 0`` this is the paper's step list exactly: ``d1 = D3 / c``.
+    """
+    d1 = (d3_total - s2 * d1_total) / (s1 - s2)
+    return (s1 - x2, d1, s2 - s1, d1_total - d1, g2 - s2)
+
+
+def single_level_displacements(
+    level: float, x2: float, g2: float, d1_total: float, *, split: bool = False
+) -> Slots:
+    """Slots of a plan at the single level ``s1 = s2 = level`` (needs ``D3 = level D1``).
+
+    ``split=False``: one ``u1`` phase of ``D1``; ``split=True``: two of ``D1 / 2``
+    (cheaper with equal phases).
+    """
+    if split:
+        half = 0.5 * d1_total
+        return (level - x2, half, 0.0, d1_total - half, g2 - level)
+    return (level - x2, d1_total, 0.0, 0.0, g2 - level)
+
+
+def magnitude_cost(mags: Any, w1: float, w2: float, order: int) -> Any:
+    """``J = w2 (a0 + a2 + a4) + w1 (a1 + a3)`` with ``a_i = mags_i**(1/order)``.
+
+    ``mags`` are the five ``abs(D_i)``: floats, arrays, or one array stacked on its first
+    axis; the result has their kind.
+    """
+    e = 1.0 / order
+    if isinstance(mags, np.ndarray):  # stacked (5, ...): one power for all five
+        a0, a1, a2, a3, a4 = mags**e
+    else:
+        m0, m1, m2, m3, m4 = mags
+        a0, a1, a2, a3, a4 = m0**e, m1**e, m2**e, m3**e, m4**e
+    return w2 * (a0 + a2 + a4) + w1 * (a1 + a3)
+
+
+def weighted_cost(disp: Any, w1: float, w2: float, order: int) -> Any:
+    """``J`` of five displacements (floats or arrays): :func:`magnitude_cost` of ``abs(D_i)``."""
+    d0, d1, d2, d3, d4 = disp
+    return magnitude_cost((abs(d0), abs(d1), abs(d2), abs(d3), abs(d4)), w1, w2, order)
+
+
+def point_cost(
+    s1: float,
+    s2: float,
+    x2: float,
+    g2: float,
+    d1_total: float,
+    d3_total: float,
+    w1: float,
+    w2: float,
+    order: int,
+) -> float:
+    """``J`` at levels ``s1 != s2``; ``inf`` at the pole ``s1 == s2`` or when inadmissible."""
+    if s1 == s2:
+        return math.inf
+    d0, d1, d2, d3, d4 = slot_displacements(s1, s2, x2, g2, d1_total, d3_total)
+    mags = (abs(d0), abs(d1), abs(d2), abs(d3), abs(d4))
+    if max(mags) <= MAX_DISPLACEMENT:
+        return magnitude_cost(mags, w1, w2, order)
+    return math.inf
+
+
+def choice_of(
+    s1: float,
+    s2: float,
+    x2: float,
+    g2: float,
+    d1_total: float,
+    d3_total: float,
+    w1: float,
+    w2: float,
+    order: int,
+) -> LevelChoice:
+    """The :class:`LevelChoice` of levels ``(s1, s2)`` and its ``J``.
+
+    ``s1 == s2`` is the single level (one ``u1`` phase; the caller guarantees
+    ``D3 = s1 D1`` or ``D1 = D3 = 0``).
+    """
+    if s1 == s2:
+        disp = single_level_displacements(s1, x2, g2, d1_total)
+    else:
+        disp = slot_displacements(s1, s2, x2, g2, d1_total, d3_total)
+    d0, d1, d2, d3, d4 = disp
+    mags = (abs(d0), abs(d1), abs(d2), abs(d3), abs(d4))
+    value = magnitude_cost(mags, w1, w2, order) if max(mags) <= MAX_DISPLACEMENT else math.inf
+    return LevelChoice(float(s1), float(s2), disp, float(value))
+
+
+def grid_costs(
+    s1: FloatArray,
+    s2: FloatArray,
+    x2: float,
+    g2: float,
+    d1_total: float,
+    d3_total: float,
+    w1: float,
+    w2: float,
+    order: int,
+) -> FloatArray:
+    """``J`` on arrays of levels (``inf`` at the pole ``s1 == s2`` and where inadmissible)."""
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        # one stacked array: abs and the admissibility test in one pass each
+        mags = np.abs(np.stack(slot_displacements(s1, s2, x2, g2, d1_total, d3_total)))
+        values = magnitude_cost(mags, w1, w2, order)
+        # NaN or inf u1 displacements (the pole) fail the comparison too
+        ok = (mags.max(axis=0) <= MAX_DISPLACEMENT) & (s1 != s2)
+    return np.where(ok, values, np.inf)
 
 
 def displacements(
@@ -49,57 +187,19 @@ def displacements(
     d1_total: float,
     d3_total: float,
 ) -> FloatArray:
-    """Slot displacements for levels ``s1 != s2`` (vectorised), shape ``s1.shape + (5,)``."""
-    s1 = np.asarray(s1, dtype=np.float64)
-    s2 = np.asarray(s2, dtype=np.float64)
-    h = s1 - s2
+    """Slot displacements for levels ``s1 != s2`` as one array, shape ``s1.shape + (5,)``."""
+    a1 = np.asarray(s1, dtype=np.float64)
+    a2 = np.asarray(s2, dtype=np.float64)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        d1 = (d3_total - s2 * d1_total) / h
-        return np.stack([s1 - x2, d1, s2 - s1, d1_total - d1, g2 - s2], axis=-1)
+        slots = slot_displacements(a1, a2, x2, g2, d1_total, d3_total)
+        return np.stack(np.broadcast_arrays(*slots), axis=-1)
 
 
-def cost(disp: FloatArray, w1: float, w2: float) -> FloatArray:
-    """``sum w_i sqrt(abs(D_i))`` over the last axis (``inf`` where undefined)."""
+def cost(disp: FloatArray, w1: float, w2: float, order: int = 2) -> FloatArray:
+    """``J`` of stacked displacements ``(..., 5)`` (``inf`` where undefined or inadmissible)."""
+    disp = np.asarray(disp, dtype=np.float64)
+    slots = np.moveaxis(disp, -1, 0)
     with np.errstate(invalid="ignore", over="ignore"):
-        a = np.sqrt(np.abs(disp))
-        out = w2 * (a[..., 0] + a[..., 2] + a[..., 4]) + w1 * (a[..., 1] + a[..., 3])
-    # displacements beyond MAX_DISPLACEMENT (levels nearly equal) count as inadmissible
-    ok = np.isfinite(out) & np.all(np.abs(disp) <= MAX_DISPLACEMENT, axis=-1)
-    return np.where(ok, out, np.inf)
-
-
-def _slot_displacements(
-    s1: float, s2: float, x2: float, g2: float, d1_total: float, d3_total: float
-) -> tuple[float, float, float, float, float]:
-    """The five slot displacements for levels ``(s1, s2)`` in plain floats."""
-    if s1 == s2:
-        # single level: valid only when D3 = s D1 (callers guarantee it)
-        return (s1 - x2, d1_total, 0.0, 0.0, g2 - s1)
-    d1 = (d3_total - s2 * d1_total) / (s1 - s2)
-    if s2 == 0.0:
-        d1 = d3_total / s1  # bit-identical to the paper's step 2
-    return (s1 - x2, d1, s2 - s1, d1_total - d1, g2 - s2)
-
-
-def _scalar_choice(
-    s1: float,
-    s2: float,
-    x2: float,
-    g2: float,
-    d1_total: float,
-    d3_total: float,
-    w1: float,
-    w2: float,
-) -> LevelChoice:
-    disp = _slot_displacements(s1, s2, x2, g2, d1_total, d3_total)
-    return LevelChoice(float(s1), float(s2), disp, _disp_cost(disp, w1, w2))
-
-
-def _disp_cost(disp: tuple[float, ...], w1: float, w2: float) -> float:
-    """Scalar :func:`cost` of one displacement 5-tuple (pure Python: no array overhead)."""
-    a0, a1, a2, a3, a4 = abs(disp[0]), abs(disp[1]), abs(disp[2]), abs(disp[3]), abs(disp[4])
-    big = MAX_DISPLACEMENT
-    if not (a0 <= big and a1 <= big and a2 <= big and a3 <= big and a4 <= big):
-        return math.inf
-    sq = math.sqrt
-    return w2 * (sq(a0) + sq(a2) + sq(a4)) + w1 * (sq(a1) + sq(a3))
+        values = weighted_cost(slots, w1, w2, order)
+    ok = np.isfinite(values) & np.all(np.abs(disp) <= MAX_DISPLACEMENT, axis=-1)
+    return np.where(ok, values, np.inf)

@@ -1,40 +1,36 @@
-"""Private: choosing the switching levels of a two-level state-switching plan.
+"""Private: choosing the switching levels of a state-switching plan for a time split.
 
-Rest to rest, with ``D1 = xi1_f - xi1_0`` and ``D3 = xi3_f - xi3_0``, the
-two-level form moves ``xi2`` through the levels ``x2 -> s1 -> s2 -> g2`` with
-``u2`` phases and moves ``xi1`` by ``d1`` at ``xi2 = s1`` and by ``d2`` at
-``xi2 = s2`` with ``u1`` phases::
+Rest to rest the two-level form (:mod:`._level_costs`) moves through the five
+slots ``(s1 - x2, d1, s2 - s1, d2, g2 - s2)`` with
+``d1 = (D3 - s2 D1) / (s1 - s2)``, on a chain of any order ``k``; the paper is
+``(s1, s2) = (c, 0)``. A single level ``s1 = s2 = D3 / D1`` also works
+(``d1 = D1``, ``d2 = 0``).
 
-    d1 + d2 = D1,   s1 d1 + s2 d2 = D3   =>   d1 = (D3 - s2 D1) / (s1 - s2)
-
-so the five displacements (inputs 2, 1, 2, 1, 2) are
-``(s1 - x2, d1, s2 - s1, d2, g2 - s2)``; the paper is ``(s1, s2) = (c, 0)``.
-A single level ``s1 = s2 = D3 / D1`` also works (``d1 = D1``, ``d2 = 0``).
-
-Every objective of the planner (energy or peak input over a fixed total time,
-shortest time under input bounds) is an increasing function of the weighted
-cost ``J = sum_i w_i sqrt(abs(D_i))`` (see ``docs/state_switching.md``), with
-``w = 1`` (energy, peak) or ``w_i = 1 / sqrt(U_input(i))`` (time, normalised peak).
+Every objective with a chosen time split (energy or peak input over a fixed
+total time, shortest time under input bounds) is an increasing function of the
+weighted cost ``J = sum_i w_i abs(D_i)**(1/k)`` (see :mod:`._timing`), with
+``w = 1`` (energy, peak) or ``w_i = U_input(i)**(-1/k)`` (time, normalised peak).
 Each term is concave in its displacement with a cusp at zero, so the minima lie
 where a phase vanishes: on the lines ``s1 = x2`` or ``s2 = g2`` (or on the box
 ``abs(s) <= b``), at the single level, or at the three-phase point
 ``(x2, g2)``. :func:`best_levels` evaluates those points exactly and minimises
-along those lines by one vectorised grid pass over all lines, then Brent's method
-on the best grid brackets (skipping brackets whose lower bound cannot win): a
-robust scalar method, no general-purpose optimiser. Planning calls it once per
-plan (dozens of times for a moving start over a fixed time), so the hot path is
-plain floats and a handful of array passes, bit-identical to the reference
-arithmetic of :func:`cost` and :func:`displacements`.
+along those lines (:mod:`._line_search`): one vectorised grid pass over all
+lines, then Brent's method on the best grid brackets, skipping brackets whose
+lower bound cannot win. Equal phases have another figure
+(:mod:`._switching_equal`).
 """
 
 from __future__ import annotations
 
 import math
 
-from ._level_costs import INPUTS, LevelChoice, _scalar_choice, cost, displacements
-from ._line_search import _minimise_on_lines, _point_cost
+from ._level_costs import LevelChoice, choice_of, cost, displacements, point_cost
+from ._line_search import minimise_on_lines
 
-__all__ = ["INPUTS", "LevelChoice", "best_levels", "cost", "displacements"]
+__all__ = ["LevelChoice", "best_levels", "cost", "displacements"]
+
+#: Level families of :func:`best_levels`.
+FAMILIES = ("paper", "two_level", "four_phase", "three_phase")
 
 
 def best_levels(
@@ -47,13 +43,14 @@ def best_levels(
     w2: float = 1.0,
     bound: float | None = None,
     family: str = "two_level",
+    order: int = 2,
 ) -> LevelChoice:
     """The levels of least weighted cost ``J`` within a family of sequences.
 
     Parameters
     ----------
     x2, g2 : float
-        ``xi2`` at the start and at the goal.
+        ``xi2`` at the start and at the goal (within ``bound``).
     d1_total, d3_total : float
         Required changes ``D1`` of ``xi1`` and ``D3`` of ``xi3``.
     w1, w2 : float
@@ -64,6 +61,8 @@ def best_levels(
         ``"two_level"``: both levels free; ``"four_phase"``: one level at
         ``x2`` or ``g2`` and one free; ``"three_phase"``: ``(x2, g2)``;
         ``"paper"``: ``(c, 0)`` with ``c`` free.
+    order : int
+        Order ``k`` of the chain: the cost exponent is ``1 / k``.
 
     Returns
     -------
@@ -75,8 +74,8 @@ def best_levels(
         If the family has no admissible member (the caller turns it into a clear message).
     """
     b = math.inf if bound is None else float(bound)
-    if abs(x2) > b or abs(g2) > b:
-        raise ValueError(f"the start and goal levels of xi2 must lie within the bound {b!r}")
+    assert abs(x2) <= b and abs(g2) <= b, "the caller checks the end levels against the bound"
+    e = 1.0 / order
     points: list[tuple[float, float]] = []
     lines: list[tuple[int, float]] = []  # (index of the fixed level, its value)
     single = None
@@ -89,7 +88,7 @@ def best_levels(
     elif family == "paper":
         lines.append((1, 0.0))
         if d3_total == 0.0:
-            # steps 2 vanishes for every c; c = x2 also empties step 1
+            # step 2 vanishes for every c; c = x2 also empties step 1
             points.append((x2, 0.0) if x2 != 0.0 else (0.0, 0.0))
     else:
         points.append((x2, g2))
@@ -102,37 +101,38 @@ def best_levels(
                 points.append((single, single))
             if bound is not None:
                 lines.extend([(0, -b), (0, b), (1, -b), (1, b)])
-    # candidates as (cost, s1, s2) in order (the first of equal costs wins); the
-    # LevelChoice is built once, for the winner
+    # candidates in order (the first of equal costs wins)
     best_value = math.inf
     best_pt: tuple[float, float] | None = None
     for s1, s2 in points:
         if abs(s1) > b or abs(s2) > b:
             continue
-        if s1 == s2 and not (
-            (d1_total != 0.0 and s1 == single) or (d1_total == 0.0 and d3_total == 0.0)
-        ):
-            continue
-        if s1 == s2 and family == "paper" and s1 != 0.0:
-            continue
-        value = _point_cost(s1, s2, x2, g2, d1_total, d3_total, w1, w2)
+        if s1 == s2:
+            if not ((d1_total != 0.0 and s1 == single) or (d1_total == 0.0 and d3_total == 0.0)):
+                continue
+            if family == "paper" and s1 != 0.0:
+                continue
+            value = choice_of(s1, s2, x2, g2, d1_total, d3_total, w1, w2, order).cost
+        else:
+            value = point_cost(s1, s2, x2, g2, d1_total, d3_total, w1, w2, order)
         if best_pt is None or value < best_value:
             best_value, best_pt = value, (s1, s2)
     # Lower bound on a line with one level fixed at a: the u2 phases travel at least
-    # x2 -> a -> g2 and sqrt(|d1|) + sqrt(|d2|) >= sqrt(|D1|) (subadditivity), so
-    # J >= w2 (sqrt|a - x2| + sqrt|g2 - a|) + w1 sqrt|D1|; lines that cannot beat the best
-    # candidate point are skipped.
-    u1_floor = w1 * math.sqrt(abs(d1_total))
-    sq = math.sqrt
+    # x2 -> a -> g2 and abs(d1)**e + abs(d2)**e >= abs(D1)**e (subadditivity of concave
+    # powers), so J >= w2 (abs(a - x2)**e + abs(g2 - a)**e) + w1 abs(D1)**e; lines that cannot
+    # beat the best candidate point are skipped.
+    u1_floor = w1 * abs(d1_total) ** e
     lines = [
         (wk, a)
         for wk, a in lines
-        if w2 * (sq(abs(a - x2)) + sq(abs(g2 - a))) + u1_floor < best_value * (1.0 - 1e-12)
+        if w2 * (abs(a - x2) ** e + abs(g2 - a) ** e) + u1_floor < best_value * (1.0 - 1e-12)
     ]
     if lines:
-        found = _minimise_on_lines(lines, x2, g2, d1_total, d3_total, w1, w2, b, best_value, single)
+        found = minimise_on_lines(
+            lines, x2, g2, d1_total, d3_total, w1, w2, b, best_value, single, order
+        )
         if found is not None:
-            value = _point_cost(found[0], found[1], x2, g2, d1_total, d3_total, w1, w2)
+            value = point_cost(found[0], found[1], x2, g2, d1_total, d3_total, w1, w2, order)
             if value < best_value:
                 best_value, best_pt = value, found
     if best_pt is None or not math.isfinite(best_value):
@@ -140,4 +140,4 @@ def best_levels(
             f"sequence={family!r} has no admissible levels here (the u1 displacements would "
             "overflow: xi2_0 and xi2_f are too close); use sequence='two_level'"
         )
-    return _scalar_choice(best_pt[0], best_pt[1], x2, g2, d1_total, d3_total, w1, w2)
+    return choice_of(best_pt[0], best_pt[1], x2, g2, d1_total, d3_total, w1, w2, order)

@@ -1,31 +1,48 @@
-"""Private: validation of the state-switching planner's options, all in one place."""
+"""Private: the options of the state-switching planner, validated together, once.
+
+The problem's own fields (``total_duration``, ``max_input``, ``max_abs_xi2``) are
+validated by :class:`~chainedform.Problem`; here they are combined with the
+method's options into a :class:`SwitchingOptions` that the planner trusts. The
+rules are the truth table of ``docs/state_switching.md`` (tested by
+``tests/test_switching_truth_table.py``):
+
+* timing: ``total_duration`` and ``phase_duration`` exclude each other; without an
+  objective, ``total_duration`` means ``"energy"``, ``max_input`` alone means
+  ``"time"``, anything else equal phases of ``phase_duration`` (default 1 s);
+  ``"time"`` needs ``max_input`` and no duration; ``"energy"``/``"peak"`` need
+  ``total_duration``;
+* levels: ``switch_value`` belongs to the paper's sequence (default 1, or
+  ``"optimal"``); the other sequences choose their levels themselves. Free levels
+  minimise the figure of the plan returned: ``J`` for an optimal time split, the
+  energy of equal phases otherwise.
+"""
 
 from __future__ import annotations
 
-import math
-from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Any
 
-import numpy as np
+from .._validation import nonzero_float, positive_float
+from ..problem import Problem
+from ..profiles import PiecewiseProfile, Profile, get_profile
 
-from .._validation import finite_float, nonzero_float, positive_float
-from ..profiles import Profile, get_profile
-
-__all__ = ["OBJECTIVES", "SEQUENCES", "SwitchingOptions", "resolve_options"]
+__all__ = ["SWITCHING_OBJECTIVES", "SWITCHING_SEQUENCES", "SwitchingOptions", "resolve_options"]
 
 #: Phase sequences of the state-switching family (see docs/state_switching.md).
-SEQUENCES = ("paper", "two_level", "four_phase", "three_phase")
-#: Objectives of the optimised plans.
-OBJECTIVES = ("energy", "peak", "time")
+SWITCHING_SEQUENCES = ("paper", "two_level", "four_phase", "three_phase")
+#: Objectives of the state-switching planner's time split.
+SWITCHING_OBJECTIVES = ("energy", "peak", "time")
 
 
 @dataclass(frozen=True)
 class SwitchingOptions:
-    """Validated options (see :func:`~chainedform.planners.state_switching.state_switching`).
+    """Validated options of one state-switching call.
 
     ``objective`` is resolved: ``None`` means equal phases of ``phase_duration``.
-    ``switch_value`` is ``None`` except for the paper sequence (a float or ``"optimal"``).
+    ``switch_value`` is ``None`` except for the paper sequence (a float or
+    ``"optimal"``). ``order`` is the chain's order ``k``; ``peak_coefficient`` and
+    ``energy_coefficient`` are the profile's at that order.
     """
 
     sequence: str
@@ -36,16 +53,19 @@ class SwitchingOptions:
     total_duration: float | None
     max_input: tuple[float, float] | None
     max_abs_xi2: float | None
+    order: int
+    peak_coefficient: float
+    energy_coefficient: float
+
+    @property
+    def fixed_levels(self) -> bool:
+        """Whether the levels are given: the paper's sequence with a numeric switch value."""
+        return self.sequence == "paper" and isinstance(self.switch_value, float)
 
     @property
     def is_paper_default(self) -> bool:
-        """The paper's five steps with equal phases and a fixed level (the vectorised path)."""
-        return (
-            self.sequence == "paper"
-            and self.objective is None
-            and isinstance(self.switch_value, float)
-            and self.max_input is None
-        )
+        """The paper's five steps with equal phases, a fixed level and no input bound."""
+        return self.fixed_levels and self.objective is None and self.max_input is None
 
     def meta(self) -> dict[str, Any]:
         """The options as plan metadata (only those that apply)."""
@@ -62,62 +82,98 @@ class SwitchingOptions:
         return out
 
 
-def _max_input(value: Any) -> tuple[float, float]:
-    if isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool):
-        u = positive_float(value, "max_input")
-        return (u, u)
-    if isinstance(value, (str, bytes)) or not isinstance(value, (Sequence, np.ndarray)):
-        raise TypeError(
-            f"max_input must be a pair (U1, U2) of positive numbers, got {type(value).__name__} "
-            f"{value!r}"
+def _profile_for(profile: Profile | str, order: int) -> Profile:
+    prof = get_profile(profile)
+    if not prof.supports(order):
+        if isinstance(prof, PiecewiseProfile):
+            prof.check_order(order)
+        raise ValueError(
+            f"profile {prof.name!r} does not support chain order {order}; use "
+            "profile='min_energy', which exists for every order"
         )
-    if len(value) != 2:
-        raise ValueError(f"max_input must be a pair (U1, U2), got {len(value)} numbers: {value!r}")
-    return (
-        positive_float(value[0], "max_input[0] (U1)"),
-        positive_float(value[1], "max_input[1] (U2)"),
-    )
+    return prof
+
+
+def _switch_value(switch_value: Any) -> float | str:
+    if switch_value is None:
+        return 1.0
+    if isinstance(switch_value, str):
+        if switch_value != "optimal":
+            raise TypeError(
+                f"switch_value must be a real number (non-zero) or 'optimal', got {switch_value!r}"
+            )
+        return switch_value
+    return nonzero_float(switch_value, "switch_value")
 
 
 def resolve_options(
+    problem: Problem,
     *,
     sequence: str,
     objective: str | None,
     profile: Profile | str,
-    switch_value: float | str | None,
-    phase_duration: float | None,
-    total_duration: float | None,
-    max_input: Any,
-    max_abs_xi2: float | None,
+    switch_value: Any,
+    phase_duration: Any,
 ) -> SwitchingOptions:
-    """Check every option and their combinations; resolve the defaults.
+    """Check the method's options against each other and the problem; resolve the defaults.
+
+    The result depends only on its arguments and is immutable, so it is remembered
+    for hashable ones (planning repeats the same options).
 
     Raises
     ------
     ValueError, TypeError
         Naming the option, what is wrong and how to fix it.
     """
-    if sequence not in SEQUENCES:
-        raise ValueError(f"unknown sequence {sequence!r}; choose one of {', '.join(SEQUENCES)}")
-    if objective is not None and objective not in OBJECTIVES:
+    args = (
+        sequence,
+        objective,
+        profile,
+        switch_value,
+        phase_duration,
+        problem.model.order,
+        problem.total_duration,
+        problem.max_input,
+        problem.max_abs_xi2,
+    )
+    try:
+        return _remembered(*args)  # type: ignore[arg-type]
+    except TypeError as exc:
+        if "unhashable" not in str(exc):
+            raise
+        return _resolve(*args)
+
+
+def _resolve(
+    sequence: str,
+    objective: str | None,
+    profile: Profile | str,
+    switch_value: Any,
+    phase_duration: Any,
+    order: int,
+    total: float | None,
+    bounds: tuple[float, float] | None,
+    max_abs_xi2: float | None,
+) -> SwitchingOptions:
+    if sequence not in SWITCHING_SEQUENCES:
         raise ValueError(
-            f"unknown objective {objective!r}; choose one of {', '.join(OBJECTIVES)} (or None)"
+            f"unknown sequence {sequence!r}; choose one of {', '.join(SWITCHING_SEQUENCES)}"
         )
-    prof = get_profile(profile)
+    if objective is not None and objective not in SWITCHING_OBJECTIVES:
+        raise ValueError(
+            f"unknown objective {objective!r}; choose one of {', '.join(SWITCHING_OBJECTIVES)} "
+            "(or None)"
+        )
+    prof = _profile_for(profile, order)
     if phase_duration is not None:
         phase_duration = positive_float(phase_duration, "phase_duration")
-    if total_duration is not None:
-        total_duration = positive_float(total_duration, "total_duration")
-    bounds = None if max_input is None else _max_input(max_input)
-    if max_abs_xi2 is not None:
-        max_abs_xi2 = positive_float(max_abs_xi2, "max_abs_xi2")
-    if phase_duration is not None and total_duration is not None:
+    if phase_duration is not None and total is not None:
         raise ValueError(
             "give either phase_duration (equal phases) or total_duration (the time split is "
             "optimised), not both"
         )
     if objective is None:
-        if total_duration is not None:
+        if total is not None:
             objective = "energy"
         elif bounds is not None and phase_duration is None:
             objective = "time"
@@ -126,13 +182,13 @@ def resolve_options(
             raise ValueError(
                 "objective='time' needs max_input=(U1, U2), the input bounds that limit the speed"
             )
-        if total_duration is not None or phase_duration is not None:
+        if total is not None or phase_duration is not None:
             raise ValueError(
                 "objective='time' chooses the durations itself; drop total_duration and "
                 "phase_duration (or use objective='energy' with total_duration)"
             )
     elif objective in ("energy", "peak"):
-        if total_duration is None:
+        if total is None:
             raise ValueError(
                 f"objective={objective!r} needs total_duration=T (s); for equal phases give "
                 "phase_duration without an objective"
@@ -140,41 +196,27 @@ def resolve_options(
     elif phase_duration is None:
         phase_duration = 1.0
     if sequence == "paper":
-        if switch_value is None:
-            switch_value = 1.0
-        elif isinstance(switch_value, str):
-            if switch_value != "optimal":
-                raise TypeError(
-                    f"switch_value must be a real number (non-zero) or 'optimal', got "
-                    f"{switch_value!r}"
-                )
-        else:
-            switch_value = nonzero_float(switch_value, "switch_value")
-        if max_abs_xi2 is not None and isinstance(switch_value, float):
-            if abs(switch_value) > max_abs_xi2:
-                from ..errors import InfeasibleError
-
-                raise InfeasibleError(
-                    f"switch_value={switch_value!r} violates max_abs_xi2={max_abs_xi2!r}; use "
-                    f"|switch_value| <= {max_abs_xi2!r}, switch_value='optimal', or "
-                    f"max_abs_xi2 >= {abs(switch_value)!r}"
-                )
+        switch_value = _switch_value(switch_value)
     elif switch_value is not None:
         raise ValueError(
             f"switch_value applies to sequence='paper' only; sequence={sequence!r} chooses its "
             "levels itself (drop switch_value)"
         )
-    if total_duration is not None and not math.isfinite(total_duration):  # pragma: no cover
-        raise ValueError("total_duration must be finite")
-    if max_abs_xi2 is not None:
-        finite_float(max_abs_xi2, "max_abs_xi2")
+    peak, energy = prof.peak_coefficient_at(order), prof.energy_coefficient_at(order)
     return SwitchingOptions(
         sequence=sequence,
         objective=objective,
         profile=prof,
         switch_value=switch_value,
         phase_duration=phase_duration,
-        total_duration=total_duration,
+        total_duration=total,
         max_input=bounds,
         max_abs_xi2=max_abs_xi2,
+        order=order,
+        peak_coefficient=peak,
+        energy_coefficient=energy,
     )
+
+
+# typed: True and 1, or 1 and 1.0, are different options (a bool is refused)
+_remembered = lru_cache(maxsize=256, typed=True)(_resolve)

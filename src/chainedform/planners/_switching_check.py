@@ -1,0 +1,100 @@
+"""Private: the checks every state-switching plan passes before it is returned.
+
+The rest-to-rest phases of a plan start at rest, so their exact end map is the
+displacement algebra of the state switching (any order ``k``, length 3): a
+``u2`` phase moves ``xi2`` by ``D``; a ``u1`` phase moves ``xi1`` by ``D`` and
+``xi3`` by ``xi2 D`` (``(xi3 - xi2 xi1)^(k) = 0`` while ``xi2`` is held); every
+derivative comes back to rest. Composing it in floating point from the start
+(or the brake's end) shows whether rounding kept the plan on the goal; the input
+bounds are checked on the exact peaks of the plan's segments.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from .._validation import FloatArray
+from ..errors import SolverError
+from ..segments import Phase
+
+__all__ = [
+    "LANDING_RTOL",
+    "TINY_SCALE",
+    "check_input_bounds",
+    "check_landing",
+    "rest_to_rest_end",
+]
+
+#: Largest end error accepted, relative to the largest magnitude the plan's arithmetic
+#: handles (positions, levels and level times displacement): rounding only.
+LANDING_RTOL = 1e-9
+#: Smallest size the relative tolerances refer to: below it the squares and powers in the
+#: figures of a phase (``D**2 / T**(2k - 1)``) leave the range of floating point.
+TINY_SCALE = 1e-150
+
+
+def rest_to_rest_end(
+    positions: Sequence[float], phases: Sequence[Phase]
+) -> tuple[tuple[float, float, float], float, float]:
+    """End positions of rest-to-rest phases from rest, their size and the largest ``abs(xi2)``.
+
+    Parameters
+    ----------
+    positions : sequence of 3 floats
+        ``(xi1, xi2, xi3)`` at rest where the phases begin.
+    phases : sequence of Phase
+
+    Returns
+    -------
+    end : (float, float, float)
+        ``(xi1, xi2, xi3)`` after the phases.
+    size : float
+        The largest magnitude met (positions and ``xi2 D`` terms), for the tolerance.
+    max_abs_xi2 : float
+        The largest ``abs(xi2)`` at the phase boundaries (the profiles are monotone).
+    """
+    x1, x2, x3 = positions
+    size = max(abs(x1), abs(x3))
+    top = abs(x2)
+    for seg in phases:
+        d = seg.displacement
+        if seg.input == 2:
+            x2 += d
+            top = max(top, abs(x2))
+        else:
+            shift = x2 * d
+            x1 += d
+            x3 += shift
+            size = max(size, abs(shift), abs(x1), abs(x3))
+    return (x1, x2, x3), max(size, top), top
+
+
+def check_landing(
+    positions: Sequence[float], phases: Sequence[Phase], goal: Sequence[float]
+) -> float:
+    """Raise :class:`~chainedform.SolverError` unless the phases end at ``goal``.
+
+    ``positions`` and ``goal`` are 3 floats each. Returns the largest ``abs(xi2)``
+    along the phases.
+    """
+    (e1, e2, e3), size, top = rest_to_rest_end(positions, phases)
+    g1, g2, g3 = goal
+    size = max(size, abs(g1), abs(g2), abs(g3), TINY_SCALE)
+    error = max(abs(e1 - g1), abs(e2 - g2), abs(e3 - g3))
+    if not error <= LANDING_RTOL * size:
+        raise SolverError(
+            f"the state-switching plan misses the goal by {error!r} (relative {error / size:.3g}): "
+            "its levels are too close for floating point; use sequence='two_level' or a "
+            "larger switch_value"
+        )
+    return top
+
+
+def check_input_bounds(peaks: FloatArray, bounds: tuple[float, float] | None, rtol: float) -> None:
+    """Raise :class:`~chainedform.SolverError` if the exact peaks exceed ``bounds``."""
+    if bounds is not None and (
+        peaks[0] > bounds[0] * (1.0 + rtol) or peaks[1] > bounds[1] * (1.0 + rtol)
+    ):  # pragma: no cover - the durations are chosen to meet the bounds
+        raise SolverError(f"internal error: peaks {np.asarray(peaks).tolist()} exceed {bounds}")
