@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 from functools import lru_cache
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -35,7 +36,7 @@ __all__ = [
     "trimmed",
 ]
 
-Coeffs = NDArray[np.generic]
+Coeffs = NDArray[Any]
 
 
 def pad_to(c: Coeffs, n_powers: int, n_freqs: int) -> Coeffs:

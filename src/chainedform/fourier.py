@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from . import _quasipoly as qp
 from ._flow import InputPiece
 from ._validation import FloatArray, as_float_array, finite_float, positive_float
 from .errors import PlanFormatError
@@ -35,7 +36,7 @@ __all__ = ["FourierSegment"]
 _FIELDS = ("u1_cos", "u1_sin", "u2_cos", "u2_sin")
 
 
-def _series(cos: FloatArray, sin: FloatArray) -> FloatArray:
+def _series(cos: FloatArray, sin: FloatArray) -> qp.Coeffs:
     """Quasi-polynomial coefficients (shape ``(1, 2J + 1)``) of a Fourier series in ``x``."""
     half = max(cos.size, sin.size) - 1
     c = np.zeros((1, 2 * half + 1), dtype=np.complex128)
@@ -84,7 +85,8 @@ class FourierSegment(SegmentBase):
     def constant(cls, start: float, duration: float, u: ArrayLike) -> FourierSegment:
         """A segment with constant inputs ``u = (u1, u2)``."""
         u1, u2 = (float(v) for v in np.asarray(u, dtype=np.float64).reshape(2))
-        return cls(start, duration, [u1], [0.0], [u2], [0.0])
+        zero = np.zeros(1)
+        return cls(start, duration, np.array([u1]), zero, np.array([u2]), zero)
 
     @property
     def kind(self) -> str:

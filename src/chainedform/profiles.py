@@ -299,7 +299,7 @@ def smoothstep_coefficients(order: int) -> FloatArray:
     ``s``, ``3 s**2 - 2 s**3``, ``10 s**3 - 15 s**4 + 6 s**5``, ...
     """
     P = np.polynomial.polynomial
-    total = np.zeros(1)
+    total: Any = np.zeros(1)
     for i in range(order):
         term = P.polymul(P.polypow([0.0, 1.0], order), P.polypow([1.0, -1.0], i))
         total = P.polyadd(total, math.comb(order - 1 + i, i) * term)
@@ -368,7 +368,7 @@ class BangBang(PiecewiseProfile):
                 local[d] = state[d] / math.factorial(d)
             local[order] = sign / math.factorial(order)
             # Re-expand in global s: substitute (s - s0).
-            glob = np.zeros(1)
+            glob: Any = np.zeros(1)
             for m, coef in enumerate(local):
                 glob = P.polyadd(glob, coef * P.polypow([-s0, 1.0], m))
             pieces.append((s0, s1, np.asarray(glob, dtype=np.float64)))

@@ -138,7 +138,7 @@ def variant_options(variant: MethodVariant, problem: Problem) -> dict[str, Any]:
     if any(k.endswith("_duration") for k in options):
         pass
     elif pieces and "objective" not in options:
-        unit = {k: 1.0 for k in pieces}
+        unit: dict[str, Any] = {k: 1.0 for k in pieces}
         probe = plan(problem.start, problem.goal, method=variant.method, **options, **unit)
         if probe.duration > 0:
             options.update({k: problem.duration / probe.duration for k in pieces})

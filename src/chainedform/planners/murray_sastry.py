@@ -100,9 +100,7 @@ def solve_murray_sastry(
     segments = []
     t = 0.0
     for st in stages:
-        segments.append(
-            FourierSegment(t, st.duration, st.u1_cos, st.u1_sin, st.u2_cos, st.u2_sin)
-        )
+        segments.append(FourierSegment(t, st.duration, st.u1_cos, st.u1_sin, st.u2_cos, st.u2_sin))
         t += st.duration
     meta: dict[str, Any] = {
         "method": "murray_sastry",
