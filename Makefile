@@ -32,6 +32,7 @@ test: $(VENV)/.installed-dev lint typecheck pytest examples
 
 lint: $(VENV)/.installed-dev
 	$(VENV)/bin/ruff check src tests examples benchmarks
+	$(VENV)/bin/ruff format --check src tests examples benchmarks
 
 typecheck: $(VENV)/.installed-dev
 	$(VENV)/bin/mypy
