@@ -11,11 +11,11 @@ evaluates its flow, end state and energy here, for every model.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from . import _quasipoly as qp
 from ._validation import FloatArray
@@ -147,20 +147,28 @@ def pieces_flow(
     tau = np.asarray(tau, dtype=np.float64)
     flat = tau.reshape(-1)
     out = np.empty((flat.size, model.n_states))
-    last = len(pieces) - 1
-    for idx, piece in enumerate(pieces):
+    for idx, piece, mask, x in _located(pieces, flat):
         coeffs = chain_coefficients(model, z, piece.u1, piece.u2, piece.duration, piece.w)
-        lo = piece.offset
-        hi = piece.offset + piece.duration
-        mask = (flat >= lo) & ((flat < hi) | (idx == last))
-        if idx == 0:
-            mask |= flat < lo
-        if np.any(mask):
-            x = (flat[mask] - lo) / piece.duration
+        if x is not None:
             out[mask] = qp.evaluate_rows(coeffs, piece.w, x).T
-        if idx < last:
+        if idx < len(pieces) - 1:
             z = qp.at_one(coeffs, piece.w)
     return out.reshape(*tau.shape, model.n_states)
+
+
+def _located(
+    pieces: Sequence[InputPiece], flat: FloatArray
+) -> Iterator[tuple[int, InputPiece, NDArray[np.bool_], FloatArray | None]]:
+    """``(index, piece, mask, x)``: the times of ``flat`` on each piece (right-continuous;
+    times before the first piece go to it, after the last to the last) and their ``x``."""
+    last = len(pieces) - 1
+    for idx, piece in enumerate(pieces):
+        lo = piece.offset
+        mask = (flat >= lo) & ((flat < lo + piece.duration) | (idx == last))
+        if idx == 0:
+            mask |= flat < lo
+        x = (flat[mask] - lo) / piece.duration if np.any(mask) else None
+        yield idx, piece, mask, x
 
 
 def pieces_end(pieces: Sequence[InputPiece], model: ChainedForm, z0: ArrayLike) -> FloatArray:
@@ -176,15 +184,8 @@ def pieces_inputs(pieces: Sequence[InputPiece], tau: ArrayLike) -> FloatArray:
     tau = np.asarray(tau, dtype=np.float64)
     flat = tau.reshape(-1)
     out = np.zeros((flat.size, 2))
-    last = len(pieces) - 1
-    for idx, piece in enumerate(pieces):
-        lo = piece.offset
-        hi = piece.offset + piece.duration
-        mask = (flat >= lo) & ((flat < hi) | (idx == last))
-        if idx == 0:
-            mask |= flat < lo
-        if np.any(mask):
-            x = (flat[mask] - lo) / piece.duration
+    for _, piece, mask, x in _located(pieces, flat):
+        if x is not None:
             out[mask, 0] = qp.evaluate(piece.u1, piece.w, x)
             out[mask, 1] = qp.evaluate(piece.u2, piece.w, x)
     return out.reshape(*tau.shape, 2)
