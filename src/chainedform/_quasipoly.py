@@ -112,9 +112,13 @@ def integrate(c: Coeffs, w: float) -> Coeffs:
         out[..., 1:, 0] = c[..., :, 0] / np.arange(1, m + 1)
         return out
     gmat, const = _integration_maps(m, f, float(w))
-    # out[..., p, f] = sum_m G[f, p, m] c[..., m, f]
-    out = np.einsum("fpm,...mf->...pf", gmat, c)
-    out[..., 0, (f - 1) // 2] += np.einsum("fm,...mf->...", const, c)
+    out = np.zeros((*c.shape[:-2], m + 1, f), dtype=np.result_type(c.dtype, np.complex128))
+    # out[..., p, f] = sum_m G[f, p, m] c[..., m, f]  (G is triangular: p <= m + 1)
+    for k in range(m):
+        ck = c[..., k, :]
+        for p in range(k + 2):
+            out[..., p, :] += gmat[:, p, k] * ck
+        out[..., 0, (f - 1) // 2] += (const[:, k] * ck).sum(axis=-1)
     return out
 
 

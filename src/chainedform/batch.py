@@ -27,11 +27,11 @@ from ._validation import FloatArray, as_float_array
 from .model import SECOND_ORDER, ChainedForm
 from .plans import TIME_RTOL, Plan
 from .profiles import Profile
-from .segments import Phase, single_input_flow
+from .segments import Phase, single_input_end, single_input_flow
 
 __all__ = ["BatchPlan"]
 
-_CHUNK = 1 << 16  # problems per chunk when computing end states of large batches
+_CHUNK = 1 << 14  # problems per chunk when computing end states of large batches
 
 
 @dataclass(frozen=True, eq=False)
@@ -129,15 +129,14 @@ class BatchPlan:
         out[:, 0] = self.start
         for k in range(self.n_steps):
             dur = self.step_durations[:, k]
-            out[:, k + 1] = single_input_flow(
+            out[:, k + 1] = single_input_end(
                 self.moving[k],
                 self.displacements[:, k],
                 dur,
                 self.profiles[k],
                 out[:, k],
-                dur[:, None],
                 model=self.model,
-            )[:, 0]
+            )
         return out
 
     @cached_property
@@ -152,10 +151,9 @@ class BatchPlan:
                 disp = self.displacements[rows, k]
                 given = self.durations[k] if self.durations.ndim == 1 else self.durations[rows, k]
                 dur = np.where(disp != 0.0, given, 0.0)
-                flow = single_input_flow(
-                    self.moving[k], disp, dur, self.profiles[k], z, dur[:, None], model=self.model
+                z = single_input_end(
+                    self.moving[k], disp, dur, self.profiles[k], z, model=self.model
                 )
-                z = flow[:, 0]
             out[rows] = z
         return out
 

@@ -35,6 +35,7 @@ from . import _quasipoly as qp
 from ._flow import (
     InputPiece,
     chain_coefficients,
+    chain_end,
     pieces_end,
     pieces_energy,
     pieces_flow,
@@ -53,6 +54,7 @@ __all__ = [
     "SegmentBase",
     "register_segment_kind",
     "segment_from_dict",
+    "single_input_end",
     "single_input_flow",
 ]
 
@@ -229,6 +231,49 @@ def single_input_flow(
         if not last:
             z = qp.at_one(coeffs, piece.w)
     return out
+
+
+def single_input_end(
+    moving: int,
+    displacement: ArrayLike,
+    duration: ArrayLike,
+    profile: Profile,
+    z0: ArrayLike,
+    *,
+    model: ChainedForm = SECOND_ORDER,
+) -> FloatArray:
+    """End states of rest-to-rest phases of one input, vectorised over problems.
+
+    The same flow as :func:`single_input_flow` evaluated at ``tau = T`` only.
+
+    Parameters
+    ----------
+    moving : {1, 2}
+    displacement, duration : array_like, shape (...)
+        ``D`` and ``T`` per problem (``T = 0`` together with ``D = 0`` leaves ``z0``).
+    profile : Profile
+    z0 : array_like, shape (..., n_states)
+    model : ChainedForm
+
+    Returns
+    -------
+    ndarray, shape (..., n_states)
+    """
+    if moving not in (1, 2):
+        raise ValueError(f"moving input must be 1 or 2, got {moving!r}")
+    z = np.asarray(z0, dtype=np.float64)
+    d = np.asarray(displacement, dtype=np.float64)
+    t_len = np.asarray(duration, dtype=np.float64)
+    t_safe = np.where(t_len > 0.0, t_len, 1.0)
+    gain = d / t_safe**model.order
+    zero = np.zeros((1, 1))
+    lead = np.broadcast_shapes(z.shape[:-1], d.shape, t_len.shape)
+    z = np.broadcast_to(z, (*lead, model.n_states))
+    for piece in profile.derivative_pieces(model.order):
+        u = qp.scale(piece.coeffs, gain)
+        u1, u2 = (u, zero) if moving == 1 else (zero, u)
+        z = chain_end(model, z, u1, u2, (piece.s1 - piece.s0) * t_safe, piece.w)
+    return np.where((t_len > 0.0)[..., None], z, np.asarray(z0, dtype=np.float64))
 
 
 def _real(name: str, value: object) -> float:
