@@ -123,7 +123,12 @@ def chain_coefficients(
 
 
 def chain_end(
-    model: ChainedForm, z0: np.ndarray, u1: qp.Coeffs, u2: qp.Coeffs, duration: float, w: float
+    model: ChainedForm,
+    z0: np.ndarray,
+    u1: qp.Coeffs,
+    u2: qp.Coeffs,
+    duration: ArrayLike,
+    w: float,
 ) -> FloatArray:
     """States at the end of one piece (``x = 1``), shape ``(..., n_states)``."""
     states = _state_coefficients(model, z0, u1, u2, np.asarray(duration, dtype=np.float64), w)
