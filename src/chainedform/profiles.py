@@ -133,7 +133,7 @@ class PiecewiseProfile:
 
     def peak_coefficient_at(self, order: int) -> float:
         """``max_s abs(p^(order)(s))`` (exact: the largest piece maximum)."""
-        return max(qp.abs_max(p.coeffs, p.w) for p in self.derivative_pieces(order))
+        return _peak_coefficient(self, order)
 
     def amplitude(self, displacement: float) -> float:
         """The coefficient a user reads off the input law (profile specific)."""
@@ -244,6 +244,11 @@ def _derivative_pieces(profile: PiecewiseProfile, d: int, order: int) -> tuple[P
         local.setflags(write=False)
         out.append(ProfilePiece(float(s0), float(s1), local, float(w)))
     return tuple(out)
+
+
+@lru_cache(maxsize=256)
+def _peak_coefficient(profile: PiecewiseProfile, order: int) -> float:
+    return max(qp.abs_max(p.coeffs, p.w) for p in profile.derivative_pieces(order))
 
 
 @lru_cache(maxsize=256)

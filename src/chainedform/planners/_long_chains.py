@@ -20,7 +20,7 @@ from ..problem import Problem
 from ..profiles import Profile, get_profile
 from ..segments import Phase
 from ._capabilities import ModelSet
-from ._chain_sequences import chain_sequence
+from ._chain_sequences import chain_sequence, sequence_end_state
 
 __all__ = ["GOAL_RTOL", "LONG_CHAINS", "plan_long_chain"]
 
@@ -145,13 +145,19 @@ def plan_long_chain(
     if problem.max_input is not None:
         meta["max_input"] = list(problem.max_input)
     result = Plan._trusted(np.array(problem.start), tuple(segments), meta, model)
-    _verify(result, problem)
+    end = sequence_end_state(
+        k, model.length, problem.start_positions, steps, prof.name, duration=duration
+    )
+    _verify(result, problem, end, steps)
     return result
 
 
-def _verify(result: Plan, problem: Problem) -> None:
-    """The exact end state is the goal and every bound holds (exact peaks)."""
-    miss = float(np.max(np.abs(result.final_state - problem.goal)))
+def _verify(
+    result: Plan, problem: Problem, end: np.ndarray, steps: tuple[tuple[int, float], ...]
+) -> None:
+    """The end state (from the sequence's closed-form end map) is the goal and every bound
+    holds (exact peaks)."""
+    miss = float(np.max(np.abs(end - problem.goal)))
     if miss > GOAL_RTOL * max(1.0, problem.scale):
         raise SolverError(
             f"state_switching: the exact end state misses the goal by {miss:.3g} (rounding "
@@ -166,7 +172,9 @@ def _verify(result: Plan, problem: Problem) -> None:
             )
     if problem.max_abs_xi2 is not None and result.segments:
         # The rest-to-rest profiles move monotonically, so xi2's extremes are at the switches.
-        need = float(np.max(np.abs(result.boundary_states[:, 1])))
+        moves = [d for i, d in steps if i == 2]
+        xi2 = float(problem.start_positions[1]) + np.cumsum([0.0, *moves])
+        need = float(np.max(np.abs(xi2)))
         if need > problem.max_abs_xi2 * (1.0 + 1e-12):
             raise InfeasibleError(
                 f"max_abs_xi2={problem.max_abs_xi2!r} is too small for this sequence: xi2 "
