@@ -13,11 +13,11 @@ import sys
 from collections.abc import Sequence
 
 from ..errors import SolverError
-from . import _compare, _plan, _reproduce, _simulate, _vehicle
+from . import _compare, _plan, _reproduce, _robustness, _simulate, _track, _vehicle
 
 __all__ = ["main"]
 
-_SUBCOMMANDS = [_reproduce, _plan, _simulate, _compare, _vehicle]
+_SUBCOMMANDS = [_reproduce, _plan, _simulate, _compare, _vehicle, _track, _robustness]
 
 # Options that take comma-separated numbers; "--start -1,2,3" would otherwise be
 # read by argparse as an unknown option "-1,2,3".

@@ -1,0 +1,576 @@
+"""Closed-loop simulation of a plan or a vehicle trajectory under a perturbation.
+
+The true plant (:class:`~chainedform.tracking.plant.Plant`: a vehicle's own
+physical model with its parameters changed, or the chained form) is integrated
+with ``solve_ivp`` under the input of a controller built from the plan
+(:class:`~chainedform.tracking.OpenLoop`, :class:`~chainedform.tracking.TVLQR`),
+optionally supervised by :class:`~chainedform.tracking.Replanning`. The
+integration is restarted wherever something jumps: at every cut of the tracked
+reference (switches, input jumps inside segments), when the disturbance ends or
+its random part changes, at every sample of a sampled controller, at replans.
+
+Two controller timings:
+
+* ``sample_time=None`` (default): the controller sees the true state at every
+  instant (no measurement noise is possible);
+* ``sample_time=Ts``: a digital controller measures ``x + noise`` at multiples of
+  ``Ts``, computes its correction ``f(t_k, y_k) - f_ref(t_k)`` and adds it, held,
+  to the continuous feedforward ``f_ref(t)`` until the next sample. Without
+  errors the correction is zero, so the plan is reproduced exactly either way.
+
+Randomness (measurement noise, random forces) comes from ``seed`` through two
+independent streams, so a run is reproducible.
+"""
+
+from __future__ import annotations
+
+import bisect
+import itertools
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .._validation import FloatArray, positive_float
+from ..errors import ChartError
+from ..model import ChainedForm
+from ..plans import Plan
+from ..vehicles import VehicleTrajectory
+from ..vehicles._base import Vehicle
+from ..vehicles.chart import DEFAULT_MAX_ANGLE
+from .controller import TVLQR, Controller, ControllerDesign
+from .lqr import check_method
+from .plant import Perturbation, Plant
+from .reference import Reference
+from .replan import ReplanEvent, Replanning, Supervisor
+
+__all__ = ["ClosedLoopResult", "simulate_closed_loop"]
+
+#: Relative time below which two event times are merged.
+_TIME_RTOL = 1e-12
+
+
+@dataclass(frozen=True, eq=False)
+class ClosedLoopResult:
+    """Result of :func:`simulate_closed_loop`.
+
+    Attributes
+    ----------
+    t : ndarray, shape (m,)
+        Output times in s.
+    states : ndarray, shape (m, n)
+        True plant states (physical for a vehicle, chained for a plan).
+    inputs : ndarray, shape (m, 2)
+        Commanded, saturated inputs (the plant applies ``input_gain`` times these).
+    reference_states : ndarray, shape (m, n)
+        The tracked reference at ``t`` (plant coordinates; it jumps at replans).
+    tracking_error : ndarray, shape (m,)
+        ``max abs(states - reference_states)`` per time.
+    goal : ndarray, shape (n,)
+        Goal state (plant coordinates).
+    events : tuple of ReplanEvent
+        Every replan, in time order.
+    references : tuple of Reference
+        Every tracked reference (the plan first, then the replans).
+    stop_reason : str
+        One of :data:`~chainedform.tracking.replan.STOP_REASONS`.
+    message : str
+        A readable account of why the run stopped.
+    vehicle : Vehicle or None
+        The nominal vehicle (None for a plain plan).
+    true_vehicle : Vehicle or None
+        The vehicle actually simulated (parameters changed).
+    n_rhs : int
+        Plant right-hand-side evaluations.
+    """
+
+    t: FloatArray
+    states: FloatArray
+    inputs: FloatArray
+    reference_states: FloatArray
+    tracking_error: FloatArray
+    goal: FloatArray
+    events: tuple[ReplanEvent, ...]
+    references: tuple[Reference, ...]
+    stop_reason: str
+    message: str
+    vehicle: Vehicle | None
+    true_vehicle: Vehicle | None
+    n_rhs: int
+
+    @property
+    def model(self) -> ChainedForm:
+        """The chained form of the plans."""
+        return self.references[0].model
+
+    @property
+    def end_state(self) -> FloatArray:
+        """True state at the last time, shape ``(n,)``."""
+        return self.states[-1]
+
+    @property
+    def end_error(self) -> float:
+        """``max abs(end_state - goal)`` over every component (plant units)."""
+        return float(np.max(np.abs(self.end_state - self.goal)))
+
+    @property
+    def position_error(self) -> float:
+        """Vehicle: distance (m) of the end ``(x, y)`` from the goal's. Plan: largest
+        error of the chained coordinates ``xi``."""
+        d = self.end_state - self.goal
+        if self.vehicle is None:
+            return float(np.max(np.abs(d[: self.model.length])))
+        return float(math.hypot(d[0], d[1]))
+
+    @property
+    def angle_error(self) -> float | None:
+        """Vehicle: ``abs`` of the end angle error in rad; None for a plan."""
+        if self.vehicle is None:
+            return None
+        return float(abs(self.end_state[2] - self.goal[2]))
+
+    @property
+    def velocity_error(self) -> float:
+        """Largest end velocity component (the goal is at rest for a vehicle): for a
+        plan the largest error of the derivatives; 0 for a first-order vehicle."""
+        d = self.end_state - self.goal
+        if self.vehicle is None:
+            return float(np.max(np.abs(d[self.model.length :]), initial=0.0))
+        if self.vehicle.model.order == 1:
+            return 0.0
+        return float(np.max(np.abs(d[3:])))
+
+    @property
+    def peak_inputs(self) -> FloatArray:
+        """Largest ``abs`` of each commanded input over the output times, ``(2,)``."""
+        return np.max(np.abs(self.inputs), axis=0)
+
+    @property
+    def n_replans(self) -> int:
+        """Number of replans (failed attempts included)."""
+        return len(self.events)
+
+    @property
+    def duration(self) -> float:
+        """Simulated time in s."""
+        return float(self.t[-1] - self.t[0])
+
+    def __repr__(self) -> str:
+        return (
+            f"ClosedLoopResult({self.stop_reason}: end error {self.end_error:.3e} after "
+            f"{self.duration:.4g} s, {self.n_replans} replans)"
+        )
+
+
+def _merge(times: list[float]) -> list[float]:
+    out: list[float] = []
+    for v in sorted(times):
+        if not out or v - out[-1] > _TIME_RTOL * max(1.0, abs(v)):
+            out.append(v)
+    return out
+
+
+def _near(value: float, times: list[float]) -> bool:
+    """Whether ``value`` is one of ``times`` (sorted) up to the merging tolerance."""
+    k = bisect.bisect_left(times, value - _TIME_RTOL * max(1.0, abs(value)))
+    return k < len(times) and abs(times[k] - value) <= _TIME_RTOL * max(1.0, abs(value))
+
+
+def _grid(start: float, end: float, step: float, origin: float) -> list[float]:
+    """Multiples ``origin + k step`` strictly inside ``(start, end)``."""
+    if not math.isfinite(step):
+        return []
+    k0 = math.floor((start - origin) / step) + 1
+    k1 = math.ceil((end - origin) / step) - 1
+    return [origin + k * step for k in range(k0, k1 + 1) if start < origin + k * step < end]
+
+
+class _Run:
+    """State of one simulation (internal to :func:`simulate_closed_loop`)."""
+
+    def __init__(
+        self,
+        reference: Reference,
+        design: ControllerDesign,
+        plant: Plant,
+        supervisor: Supervisor | None,
+        sample_time: float | None,
+        seed: Any,
+        output_step: float,
+        solver: str,
+        rtol: float,
+        atol: float,
+    ) -> None:
+        self.design = design
+        self.plant = plant
+        self.supervisor = supervisor
+        self.sample_time = sample_time
+        noise_seed, force_seed = np.random.SeedSequence(seed).spawn(2)
+        self.noise_rng = np.random.default_rng(noise_seed)
+        self.force_rng = np.random.default_rng(force_seed)
+        self.output_step = output_step
+        self.solver, self.rtol, self.atol = solver, rtol, atol
+        self.origin = reference.t0
+        self.references = [reference]
+        self.controller: Controller = design.build(reference)
+        self.goal = plant.to_plant(reference.goal)
+        self.hold = np.zeros(2)
+        self.random_force: FloatArray | None = None
+        self.next_draw = reference.t0
+        self.n_rhs = 0
+        self.out_t: list[FloatArray] = []
+        self.out_x: list[FloatArray] = []
+        self.out_f: list[FloatArray] = []
+        self.out_r: list[FloatArray] = []
+
+    @property
+    def reference(self) -> Reference:
+        return self.references[-1]
+
+    # ---------------------------------------------------------------- sensing
+    def measure(self, x: FloatArray) -> FloatArray:
+        noise = self.plant.noise
+        if not np.any(noise):
+            return np.array(x)
+        return x + noise * self.noise_rng.standard_normal(x.shape[0])
+
+    def reference_state(self, t: Any, piece: int | None) -> FloatArray:
+        return self.plant.to_plant(self.reference.chained(t, piece)[0])
+
+    def command(self, t: Any, x: FloatArray, piece: int) -> FloatArray:
+        ctrl = self.controller
+        if self.sample_time is None:
+            return ctrl.inputs(t, x, piece)
+        return ctrl.saturate(ctrl.feedforward(t, piece) + self.hold)
+
+    def draw_force(self, a: float) -> None:
+        plant = self.plant
+        if not np.any(plant.force_std):
+            return
+        step = plant.perturbation.force_interval
+        while a >= self.next_draw - _TIME_RTOL * max(1.0, abs(a)):
+            self.random_force = plant.force_std * self.force_rng.standard_normal(
+                plant.force_std.shape[0]
+            )
+            self.next_draw += step
+
+    # -------------------------------------------------------------- recording
+    def record(self, t: FloatArray, x: FloatArray, piece: int) -> None:
+        self.out_t.append(t)
+        self.out_x.append(x)
+        self.out_f.append(self.command(t, x, piece))
+        self.out_r.append(self.reference_state(t, piece))
+
+    # --------------------------------------------------------------- tracking
+    def track(self, t: float, x: FloatArray) -> tuple[float, FloatArray, str | None, str]:
+        """Integrate along the current reference from ``t``.
+
+        Returns ``(t, x, outcome, detail)`` with outcome None (reached the end),
+        ``"switch"``/``"threshold"`` (a replan is due), or a stop reason.
+        """
+        ref, plant, sup = self.reference, self.plant, self.supervisor
+        end = ref.t_end
+        points = [t, end, *(c for c in ref.cuts if t < c < end)]
+        switches: list[float] = []
+        if sup is not None and sup.budget_left:
+            switches = [float(s) for s in sup.switch_times(ref) if t < s < end]
+            points.extend(switches)
+        samples: list[float] = []
+        if self.sample_time is not None:
+            samples = [t, *_grid(t, end, self.sample_time, self.origin)]  # measured at once
+            points.extend(samples)
+        if np.any(plant.force_std) and t < plant.force_end:
+            points.extend(
+                _grid(t, min(end, plant.force_end), plant.perturbation.force_interval, self.origin)
+            )
+        if t < plant.force_end < end:
+            points.append(plant.force_end)
+        grid = _merge(points)
+        threshold = sup.threshold if sup is not None else None
+        for a, b in itertools.pairwise(grid):
+            if b <= a:
+                continue
+            piece = ref.piece_index(0.5 * (a + b))
+            armed = threshold is not None and sup is not None and sup.budget_left
+            try:
+                if self.sample_time is not None and _near(a, samples):
+                    y = self.measure(x)
+                    if armed and self._error(a, y, piece) > threshold:  # type: ignore[operator]
+                        return a, x, "threshold", ""
+                    self.hold = self.controller.inputs(a, y, piece) - self.controller.feedforward(
+                        a, piece
+                    )
+                elif self.sample_time is None and armed:
+                    if self._error(a, x, piece) > threshold:  # type: ignore[operator]
+                        return a, x, "threshold", ""
+            except ChartError as exc:
+                return a, x, "left_chart", f"at t = {a:.6g} s: {exc}"
+            self.draw_force(a)
+            w = plant.force_at(a, self.random_force)
+            result = self._integrate(a, b, x, piece, w, threshold if armed else None)
+            if isinstance(result, str):
+                return a, x, *self._failure(result)
+            t_stop, x, fired = result
+            if fired:
+                return t_stop, x, "threshold", ""
+            if _near(b, switches):
+                return b, x, "switch", ""
+        return end, x, None, ""
+
+    @staticmethod
+    def _failure(text: str) -> tuple[str, str]:
+        kind, _, detail = text.partition(":")
+        return kind, detail.strip()
+
+    def _error(self, t: float, y: FloatArray, piece: int) -> float:
+        return float(np.max(np.abs(y - self.reference_state(t, piece))))
+
+    def _integrate(
+        self,
+        a: float,
+        b: float,
+        x: FloatArray,
+        piece: int,
+        w: FloatArray | None,
+        threshold: float | None,
+    ) -> tuple[float, FloatArray, bool] | str:
+        from scipy.integrate import solve_ivp
+
+        plant = self.plant
+
+        def rhs(t: float, state: FloatArray) -> FloatArray:
+            return plant.rhs(state, self.command(t, state, piece), w)
+
+        events = None
+        if threshold is not None and self.sample_time is None:
+
+            def crossing(t: float, state: FloatArray) -> float:
+                return self._error(t, state, piece) - threshold
+
+            crossing.terminal = True  # type: ignore[attr-defined]
+            crossing.direction = 1.0  # type: ignore[attr-defined]
+            events = [crossing]
+        t_eval = np.array([*_grid(a, b, self.output_step, self.origin), b])
+        try:
+            sol = solve_ivp(
+                rhs,
+                (a, b),
+                x,
+                method=self.solver,
+                t_eval=t_eval,
+                rtol=self.rtol,
+                atol=self.atol,
+                events=events,
+            )
+        except ChartError as exc:
+            return f"left_chart: between t = {a:.6g} and {b:.6g} s: {exc}"
+        except (ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
+            return f"integration_failed: on [{a:.6g}, {b:.6g}] s: {exc}"
+        self.n_rhs += int(sol.nfev)
+        if sol.status == -1 or not np.all(np.isfinite(sol.y[:, -1])):
+            return f"integration_failed: on [{a:.6g}, {b:.6g}] s: {sol.message}"
+        fired = sol.status == 1
+        times, states = sol.t, sol.y.T
+        if fired:  # the run goes on from the crossing
+            times = np.append(times, sol.t_events[0][0])
+            states = np.vstack([states, sol.y_events[0][0]])
+        try:
+            self.record(times, states, piece)
+        except ChartError as exc:
+            return f"left_chart: between t = {a:.6g} and {b:.6g} s: {exc}"
+        return float(times[-1]), np.array(states[-1]), fired
+
+    # ------------------------------------------------------------- replanning
+    def replan(
+        self, t: float, x: FloatArray, trigger: str, error: float, y: FloatArray
+    ) -> str | None:
+        """Replan and switch to the new reference; a stop reason on failure."""
+        sup = self.supervisor
+        assert sup is not None
+        remaining = max(0.0, self.reference.t_end - t)
+        try:
+            new = sup.replan(t, trigger, error, y, remaining)
+        except ChartError:
+            return "left_chart"
+        if new is None:
+            return "replanning_failed"
+        self.references.append(new)
+        self.controller = self.design.build(new)
+        return None
+
+
+def simulate_closed_loop(
+    target: Plan | VehicleTrajectory,
+    controller: ControllerDesign | None = None,
+    *,
+    vehicle: Vehicle | None = None,
+    perturbation: Perturbation | None = None,
+    replanning: Replanning | None = None,
+    sample_time: float | None = None,
+    seed: int | None = 0,
+    output_step: float | None = None,
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+    solver: str = "DOP853",
+) -> ClosedLoopResult:
+    """Simulate a controller tracking a plan on the true (perturbed) plant.
+
+    Parameters
+    ----------
+    target : Plan or VehicleTrajectory
+        What to execute. A vehicle trajectory (from ``plan_vehicle``) is run on the
+        vehicle's physical model; a plan on its chained form, or on ``vehicle``.
+    controller : OpenLoop, TVLQR or another ControllerDesign, optional
+        Default ``TVLQR()`` (unit weights, chained coordinates).
+    vehicle : Vehicle, optional
+        Run a plain plan on this vehicle (the plan must be of ``vehicle.model``).
+    perturbation : Perturbation, optional
+        Parameter errors, disturbances, noise (default: none).
+    replanning : Replanning, optional
+        Replan from the measured state (default: track the plan once).
+    sample_time : float, optional
+        Period (s) of a sampled controller; needed for measurement noise.
+    seed : int or None, default 0
+        Seed of the noise and random forces.
+    output_step : float, optional
+        Spacing (s) of the output times (default: the plan's duration / 400);
+        every restart time is an output time too.
+    rtol, atol : float
+        ``solve_ivp`` tolerances of the plant.
+    solver : str
+        ``solve_ivp`` method.
+
+    Returns
+    -------
+    ClosedLoopResult
+
+    Raises
+    ------
+    ValueError, TypeError
+        Bad arguments (each names the argument): a plan of another model than the
+        vehicle, ``measurement_noise`` without ``sample_time``, bad weights, ...
+    SolverError
+        If a Riccati solve fails.
+    """
+    if isinstance(target, VehicleTrajectory):
+        if vehicle is not None:
+            raise ValueError(
+                "vehicle: the trajectory already has its vehicle; pass a plain Plan with "
+                "vehicle=, or the trajectory alone"
+            )
+        reference = Reference.of(target)
+        max_angle = target.max_angle
+    elif isinstance(target, Plan):
+        if vehicle is not None and vehicle.model != target.model:
+            raise ValueError(
+                f"vehicle: the plan drives {target.model} but the {vehicle.kind} maps to "
+                f"{vehicle.model}; plan for the vehicle (plan_vehicle) or pick another vehicle"
+            )
+        reference = Reference(target, target.t0, vehicle)
+        max_angle = DEFAULT_MAX_ANGLE
+        if vehicle is not None:
+            VehicleTrajectory(vehicle, target, max_angle)  # the chart check
+    else:
+        raise TypeError(
+            "target must be a chainedform.Plan or a VehicleTrajectory (from plan_vehicle), "
+            f"got {type(target).__name__}"
+        )
+    design = TVLQR() if controller is None else controller
+    if not isinstance(design, ControllerDesign):
+        raise TypeError(
+            "controller must be a controller design such as OpenLoop() or TVLQR(Q=..., R=...), "
+            f"got {type(design).__name__}"
+        )
+    pert = Perturbation() if perturbation is None else perturbation
+    if not isinstance(pert, Perturbation):
+        raise TypeError(f"perturbation must be a Perturbation, got {type(pert).__name__}")
+    plant = Plant(reference, pert)
+    if sample_time is not None:
+        sample_time = positive_float(sample_time, "sample_time")
+    elif pert.has_noise:
+        raise ValueError(
+            "measurement_noise needs a sampled controller: give sample_time= (s), the period "
+            "at which the controller measures"
+        )
+    solver = check_method(solver, "solver")
+    supervisor = None if replanning is None else Supervisor(replanning, reference, max_angle)
+    duration = reference.plan.duration
+    step = (
+        (duration / 400.0 if duration > 0 else 1.0)
+        if output_step is None
+        else positive_float(output_step, "output_step")
+    )
+    run = _Run(
+        reference,
+        design,
+        plant,
+        supervisor,
+        sample_time,
+        seed,
+        step,
+        solver,
+        positive_float(rtol, "rtol"),
+        positive_float(atol, "atol"),
+    )
+    t, x = reference.t0, plant.initial_state()
+    run.record(np.array([t]), x[None, :], reference.piece_index(t))
+    stop, message = "", ""
+    while not stop:
+        t, x, outcome, detail = run.track(t, x)
+        ref = run.reference
+        if outcome in ("left_chart", "integration_failed"):
+            stop = str(outcome)
+            message = f"the run stopped: {detail}"
+            break
+        y = run.measure(x)
+        if outcome is None:  # the plan ended
+            error = float(np.max(np.abs(y - run.goal)))
+            if supervisor is None:
+                stop, message = "finished", f"the plan ended at t = {t:.6g} s (no replanning)"
+                break
+            if supervisor.converged(error):
+                stop = "converged"
+                message = (
+                    f"measured end error {error:.3e} <= tolerance {supervisor.policy.tolerance:g} "
+                    f"at t = {t:.6g} s after {supervisor.n_replans} replans"
+                )
+                break
+            if not supervisor.budget_left:
+                stop = "budget"
+                message = (
+                    f"the replanning budget ({supervisor.policy.budget}) is spent; measured end "
+                    f"error {error:.3e} > tolerance {supervisor.policy.tolerance:g}"
+                )
+                break
+            trigger = "end"
+        else:
+            trigger = str(outcome)
+            error = float(np.max(np.abs(y - run.reference_state(t, ref.piece_index(t)))))
+            if trigger == "switch":
+                error = float(np.max(np.abs(y - run.goal)))
+        failed = run.replan(t, x, trigger, error, y)
+        if failed is not None:
+            stop = failed
+            last = supervisor.events[-1].reason if supervisor and supervisor.events else ""
+            message = f"replanning at t = {t:.6g} s ({trigger}) failed: {last}".rstrip(": ")
+            if failed == "left_chart" and not last:
+                message = f"the measured state at t = {t:.6g} s is outside the chart"
+    times = np.concatenate(run.out_t)
+    states = np.concatenate(run.out_x)
+    refs = np.concatenate(run.out_r)
+    return ClosedLoopResult(
+        t=times,
+        states=states,
+        inputs=np.concatenate(run.out_f),
+        reference_states=refs,
+        tracking_error=np.max(np.abs(states - refs), axis=1),
+        goal=run.goal,
+        events=tuple(supervisor.events) if supervisor is not None else (),
+        references=tuple(run.references),
+        stop_reason=stop,
+        message=message,
+        vehicle=reference.vehicle,
+        true_vehicle=plant.true_vehicle,
+        n_rhs=run.n_rhs,
+    )
