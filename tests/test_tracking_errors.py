@@ -91,7 +91,8 @@ def test_simulation_arguments_are_checked(hover):
 
 @pytest.fixture()
 def main(monkeypatch):
-    monkeypatch.setattr(cli, "_SUBCOMMANDS", [*cli._SUBCOMMANDS, _track, _robustness])
+    extra = [m for m in (_track, _robustness) if m not in cli._SUBCOMMANDS]
+    monkeypatch.setattr(cli, "_SUBCOMMANDS", [*cli._SUBCOMMANDS, *extra])
     return cli.main
 
 
