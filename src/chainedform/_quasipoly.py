@@ -134,20 +134,23 @@ def derivative(c: Coeffs, w: float) -> Coeffs:
 
 
 def _horner(c: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray[np.float64]:
-    """``sum_m c[..., m, :] x**m`` by Horner: ``c`` (..., M, J), ``x`` (..., S) -> (..., S, J)."""
+    """``sum_m c[..., m, :] x**m`` by Horner: ``c`` (..., M, J), ``x`` (..., S) -> (..., J, S).
+
+    Points last: the long axis is contiguous in every temporary.
+    """
+    xs = x[..., None, :]
     out = np.broadcast_to(
-        c[..., -1, None, :],
-        (*np.broadcast_shapes(c.shape[:-2], x.shape[:-1]), x.shape[-1], c.shape[-1]),
+        c[..., -1, :, None],
+        (*np.broadcast_shapes(c.shape[:-2], x.shape[:-1]), c.shape[-1], x.shape[-1]),
     )
-    xs = x[..., None]
     for k in range(c.shape[-2] - 2, -1, -1):
-        out = out * xs + c[..., k, None, :]
+        out = out * xs + c[..., k, :, None]
     return np.asarray(out, dtype=np.float64)
 
 
 def _trig(w: float, x: NDArray[np.float64], half: int) -> tuple[NDArray, NDArray]:
-    """``sin(j w x)`` and ``cos(j w x) - 1``, ``j = 0..half``: shape ``x.shape + (half + 1,)``."""
-    theta = w * x[..., None] * np.arange(half + 1)
+    """``sin(j w x)`` and ``cos(j w x) - 1``, ``j = 0..half``: shape ``(..., half + 1, S)``."""
+    theta = (w * np.arange(half + 1))[:, None] * x[..., None, :]
     s_half = np.sin(0.5 * theta)
     return np.sin(theta), -2.0 * s_half * s_half  # cos(t) - 1, accurate near t = 0
 
@@ -162,7 +165,7 @@ def evaluate(
     x = np.asarray(x, dtype=np.float64)
     m, f = c.shape[-2:]
     if f == 1:
-        return _horner(np.ascontiguousarray(c.real), x)[..., 0]
+        return _horner(np.ascontiguousarray(c.real), x)[..., 0, :]
     half = (f - 1) // 2
     # Real form: sum_j A[m, j] cos(j w x) + B[m, j] sin(j w x), j = 0..J (conjugate pairs
     # combined), so that no complex arithmetic runs over the points.
@@ -170,18 +173,18 @@ def evaluate(
     cos_coef = np.asarray((pos + neg).real, dtype=np.float64)
     cos_coef[..., 0] *= 0.5
     sin_coef = np.asarray((neg - pos).imag, dtype=np.float64)
-    sin_t, cm1 = _trig(w, x, half) if trig is None else (t[..., : half + 1] for t in trig)
+    sin_t, cm1 = _trig(w, x, half) if trig is None else (t[..., : half + 1, :] for t in trig)
     # f(x) = f(0) + sum_j A0_j (cos - 1) + B0_j sin + sum_{m>=1} x**m (A_m cos + B_m sin): the
     # change from f(0) is accurate relative to its own size near x = 0 (a flat start stays
     # flat, extrema stay in place).
-    a0 = cos_coef[..., 0, None, :]
-    b0 = sin_coef[..., 0, None, :]
-    value = a0.sum(axis=-1) + (a0 * cm1 + b0 * sin_t).sum(axis=-1)
+    a0 = cos_coef[..., 0, :, None]
+    b0 = sin_coef[..., 0, :, None]
+    value = a0.sum(axis=-2) + (a0 * cm1 + b0 * sin_t).sum(axis=-2)
     if m > 1:
-        xs = x[..., None]
+        xs = x[..., None, :]
         ra = _horner(cos_coef[..., 1:, :], x) * xs
         rb = _horner(sin_coef[..., 1:, :], x) * xs
-        value = value + (ra * (1.0 + cm1) + rb * sin_t).sum(axis=-1)
+        value = value + (ra * (1.0 + cm1) + rb * sin_t).sum(axis=-2)
     return np.asarray(value, dtype=np.float64)
 
 
@@ -240,17 +243,30 @@ def reparametrise(c: Coeffs, w: float, x0: float, h: float) -> tuple[Coeffs, flo
     return out, h * w
 
 
+#: Above this many coefficients (polynomials) or frequencies (trigonometric sums) the roots of
+#: the derivative are found by bracketing on a grid and safeguarded Newton steps instead of a
+#: companion matrix (whose eigenvalues cost the cube of the size).
+_COMPANION_MAX = 40
+
+
 def abs_max(c: Coeffs, w: float) -> float:
     """Exact ``max_{x in [0, 1]} abs(f(x))`` of a polynomial (``F = 1``) or of a pure
     trigonometric sum (``M = 1``): endpoints and the real critical points.
 
-    The critical points are roots of ``f'``: of a polynomial, or, for a trigonometric
-    sum, of the polynomial ``z**J f'`` in ``z = exp(i w x)`` that lie on the unit circle.
+    The critical points are roots of ``f'``. For small sizes they come from a companion
+    matrix: of the polynomial ``f'``, or, for a trigonometric sum, of the polynomial
+    ``z**J f'`` in ``z = exp(i w x)`` on the unit circle. For long ones (more than
+    ``_COMPANION_MAX`` terms) they are bracketed by the sign changes of ``f'`` on a grid
+    several times finer than the spacing of its roots (Chebyshev points for polynomials)
+    and refined by safeguarded Newton steps, all brackets at once: time linear in the size
+    per pass over the grid instead of cubic.
     """
     m, f = c.shape[-2:]
     candidates = [0.0, 1.0]
     if f == 1:
         poly = np.asarray(c[:, 0].real, dtype=np.float64)
+        if m > _COMPANION_MAX:
+            return _abs_max_bracketed(poly[:, None], 0.0, _chebyshev_grid(4 * m + 16))
         if m > 2:
             roots = np.polynomial.polynomial.polyroots(np.polynomial.polynomial.polyder(poly))
             candidates.extend(
@@ -258,6 +274,9 @@ def abs_max(c: Coeffs, w: float) -> float:
             )
     elif m == 1 and w > 0.0:
         half = (f - 1) // 2
+        if f > _COMPANION_MAX:
+            cycles = half * w / (2.0 * math.pi)  # periods of the highest frequency on [0, 1]
+            return _abs_max_bracketed(c, w, np.linspace(0.0, 1.0, int(8 * cycles) + 17))
         # f'(x) = sum_j i j w c_j e^(i j w x); times z**half, coefficients in ascending z.
         dcoef = 1j * w * (np.arange(f) - half) * c[0]
         if np.any(dcoef):
@@ -274,3 +293,43 @@ def abs_max(c: Coeffs, w: float) -> float:
     else:
         raise ValueError("abs_max needs a polynomial or a pure trigonometric sum")
     return float(np.max(np.abs(evaluate(c, w, np.array(candidates)))))
+
+
+def _chebyshev_grid(n: int) -> NDArray[np.float64]:
+    """``n`` Chebyshev extreme points mapped to ``[0, 1]``, ends included, ascending."""
+    return np.asarray(0.5 - 0.5 * np.cos(np.linspace(0.0, math.pi, n)), dtype=np.float64)
+
+
+def _abs_max_bracketed(c: Coeffs, w: float, grid: NDArray[np.float64]) -> float:
+    """``max abs(f)`` over ``grid`` and the roots of ``f'`` bracketed by its sign changes there.
+
+    The roots are refined together: Newton steps on ``f'`` (with ``f''``), replaced by the
+    bracket's midpoint whenever a step leaves the bracket, until the brackets or steps reach
+    the rounding of ``x``.
+    """
+    d1 = derivative(c, w)
+    d2 = derivative(d1, w)
+    slope = evaluate(d1, w, grid)
+    values = [evaluate(c, w, grid)]
+    sign = np.sign(slope)
+    cut = np.nonzero(sign[:-1] * sign[1:] < 0.0)[0]
+    lo, hi = grid[cut].copy(), grid[cut + 1].copy()
+    lo_sign = sign[cut]
+    x = 0.5 * (lo + hi)
+    for _ in range(100):
+        if x.size == 0:
+            break
+        g1, g2 = evaluate(d1, w, x), evaluate(d2, w, x)
+        left = np.sign(g1) == lo_sign
+        lo = np.where(left, x, lo)
+        hi = np.where(left, hi, x)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            step = x - g1 / g2
+        inside = np.isfinite(step) & (step > lo) & (step < hi)
+        new = np.where(inside, step, 0.5 * (lo + hi))
+        done = (np.abs(new - x) <= 4.0 * np.spacing(np.maximum(np.abs(x), 1.0))) | (g1 == 0.0)
+        x = np.where(g1 == 0.0, x, new)
+        if bool(np.all(done)):
+            break
+    values.append(evaluate(c, w, x))
+    return float(np.max(np.abs(np.concatenate(values))))

@@ -1,22 +1,164 @@
 """Private: rest-to-rest phases of one input, vectorised over problems.
 
 The flow and the end states of ``N`` phases that share a moving input and a
-profile (the :class:`~chainedform.BatchPlan` path), computed by the one exact
-engine of :mod:`chainedform._flow`.
+profile (the :class:`~chainedform.BatchPlan` path). They come from one template
+per (moving input, profile, model), computed once by the exact engine of
+:mod:`chainedform._flow` for ``D = 1`` and ``T = 1``, and two exact symmetries of
+the chained form:
+
+* time scaling: with ``s = tau / T`` and ``w^(d) = T**d z^(d)`` the phase of
+  duration ``T`` is the phase of duration 1;
+* for a ``u1`` phase, the dilation ``xi1 -> D xi1``, ``xi2 -> xi2``,
+  ``xi_j -> D**(j - 2) xi_j`` (every derivative alike) maps the phase of
+  displacement 1 onto the phase of displacement ``D``; a ``u2`` phase is linear in
+  ``(z0, D)`` since ``u1 = 0``.
+
+So the state at ``s`` is ``sum_j F_ij(D, T) L_ij(s) z0_j + F_i(D, T) c_i(s)``, with
+the template's quasi-polynomials ``L_ij``, ``c_i`` and factors that are monomials
+in ``D`` and ``T`` (non-negative powers of ``D``: the chain only feeds forward).
 """
 
 from __future__ import annotations
 
+from functools import lru_cache
+from typing import NamedTuple
+
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from . import _quasipoly as qp
-from ._flow import chain_coefficients, chain_end
+from ._flow import chain_coefficients
 from ._validation import FloatArray
 from .model import SECOND_ORDER, ChainedForm
 from .profiles import Profile
 
 __all__ = ["single_input_end", "single_input_flow"]
+
+#: Points evaluated at once by :func:`single_input_flow` (bounds its temporaries).
+_POINTS_PER_CHUNK = 1 << 15
+
+
+class _TemplatePiece(NamedTuple):
+    s0: float
+    s1: float
+    rows: NDArray[np.complex128] | FloatArray  # (R, M, F): the non-zero (input, output) pairs
+    w: float
+
+
+class _Template(NamedTuple):
+    """The phase with ``D = T = 1``: ``pairs`` are ``(input j, output i)`` index arrays
+    (``j = n_states`` is the constant term), with their exponents of ``D`` and ``T``."""
+
+    pieces: tuple[_TemplatePiece, ...]
+    inputs: NDArray[np.intp]
+    outputs: NDArray[np.intp]
+    end: FloatArray  # (R,): each pair at s = 1
+    d_power: NDArray[np.intp]
+    t_power: NDArray[np.intp]
+
+
+def _weights(model: ChainedForm) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    """Dilation weight and derivative level of every state (derivative-major layout)."""
+    n, k = model.length, model.order
+    omega = np.array([1, 0, *range(1, n - 1)], dtype=np.intp)
+    return np.tile(omega, k), np.repeat(np.arange(k, dtype=np.intp), n)
+
+
+def _template(moving: int, profile: Profile, model: ChainedForm) -> _Template:
+    try:
+        return _cached_template(moving, profile, model)  # type: ignore[arg-type]
+    except TypeError:  # a profile that is not hashable: build its template every time
+        return _build_template(moving, profile, model)
+
+
+def _build_template(moving: int, profile: Profile, model: ChainedForm) -> _Template:
+    n_states = model.n_states
+    # Start states: the unit vectors, then 0 (the affine part). Each piece is affine in its
+    # start state, so chaining the images of this basis through the pieces stays exact.
+    basis = np.vstack([np.eye(n_states), np.zeros((1, n_states))])
+    zero = np.zeros((1, 1))
+    per_piece = []
+    for piece in profile.derivative_pieces(model.order):
+        u1, u2 = (piece.coeffs, zero) if moving == 1 else (zero, piece.coeffs)
+        coeffs = chain_coefficients(model, basis, u1, u2, piece.s1 - piece.s0, piece.w)
+        linear = coeffs[:-1] - coeffs[-1:]  # (n_states in, n_states out, M, F)
+        per_piece.append((piece, np.concatenate([linear, coeffs[-1:]])))
+        basis = qp.at_one(coeffs, piece.w)
+    used = np.zeros((n_states + 1, n_states), dtype=bool)
+    for _, c in per_piece:
+        used |= np.any(c != 0, axis=(-2, -1))
+    inputs, outputs = np.nonzero(used)
+    omega, level = _weights(model)
+    omega_in = np.append(omega, 0)[inputs]
+    level_in = np.append(level, 0)[inputs]
+    if moving == 1:
+        d_power = omega[outputs] - omega_in
+    else:  # linear in D through the constant term only
+        d_power = (inputs == n_states).astype(np.intp)
+    if np.any(d_power < 0):  # pragma: no cover - the chain feeds forward only
+        raise AssertionError("a single-input phase coupled a state to a lower chain weight")
+    pieces = tuple(
+        _TemplatePiece(piece.s0, piece.s1, c[inputs, outputs], piece.w) for piece, c in per_piece
+    )
+    last = per_piece[-1]
+    end = qp.at_one(last[1][inputs, outputs], last[0].w)
+    return _Template(
+        pieces,
+        inputs,
+        outputs,
+        end,
+        d_power,
+        level_in - level[outputs],
+    )
+
+
+_cached_template = lru_cache(maxsize=256)(_build_template)
+
+
+def _integer_powers(base: FloatArray, exponents: NDArray[np.intp]) -> FloatArray:
+    """``base ** e`` for every integer ``e`` of ``exponents``: shape ``(R, ...)``, by products
+    (``pow`` on floats costs an order of magnitude more)."""
+    lo, hi = min(int(exponents.min()), 0), max(int(exponents.max()), 0)
+    table = np.empty((hi - lo + 1, *base.shape))
+    table[-lo] = 1.0
+    for e in range(1, hi + 1):
+        np.multiply(table[-lo + e - 1], base, out=table[-lo + e])
+    if lo < 0:
+        inverse = 1.0 / base
+        for e in range(-1, lo - 1, -1):
+            np.multiply(table[-lo + e + 1], inverse, out=table[-lo + e])
+    return table[exponents - lo]
+
+
+def _pair_weights(tpl: _Template, d: FloatArray, t_safe: FloatArray, z0: FloatArray) -> FloatArray:
+    """``F_ij(D, T) z0_j`` for every template pair, shape ``(R, ...)`` (pairs first)."""
+    z_ext = np.concatenate([np.moveaxis(z0, -1, 0), np.ones((1, *z0.shape[:-1]))])
+    out = _integer_powers(t_safe, tpl.t_power)
+    out *= z_ext[tpl.inputs]
+    if np.any(tpl.d_power):
+        out *= _integer_powers(d, tpl.d_power)
+    else:
+        out[tpl.inputs == z0.shape[-1]] *= d  # a u2 phase: D enters the constant terms only
+    return out
+
+
+def _combine(tpl: _Template, weighted: FloatArray, n_states: int) -> FloatArray:
+    """Sum the weighted pairs into states: ``(R, ...) -> (..., n_states)``."""
+    out = np.zeros((n_states, *weighted.shape[1:]))
+    for r, i in enumerate(tpl.outputs.tolist()):
+        out[i] += weighted[r]
+    return np.moveaxis(out, 0, -1)
+
+
+def _prepare(
+    moving: int, displacement: ArrayLike, duration: ArrayLike, z0: ArrayLike
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    if moving not in (1, 2):
+        raise ValueError(f"moving input must be 1 or 2, got {moving!r}")
+    z = np.asarray(z0, dtype=np.float64)
+    d = np.asarray(displacement, dtype=np.float64)
+    t_len = np.asarray(duration, dtype=np.float64)
+    return z, d, t_len, np.where(t_len > 0.0, t_len, 1.0)
 
 
 def single_input_flow(
@@ -33,7 +175,7 @@ def single_input_flow(
 
     From any state (velocities need not be zero): the moving input is
     ``D p^(k)(tau / T) / T**k`` along the profile at the model's order ``k``, the
-    other input is zero; the states follow from :mod:`chainedform._flow`.
+    other input is zero.
 
     Parameters
     ----------
@@ -53,36 +195,40 @@ def single_input_flow(
     -------
     ndarray, shape (..., m, n_states)
     """
-    if moving not in (1, 2):
-        raise ValueError(f"moving input must be 1 or 2, got {moving!r}")
-    z0 = np.asarray(z0, dtype=np.float64)
-    d = np.asarray(displacement, dtype=np.float64)
-    t_len = np.asarray(duration, dtype=np.float64)
+    z, d, t_len, t_safe = _prepare(moving, displacement, duration, z0)
     tau = np.asarray(tau, dtype=np.float64)
-    k = model.order
-    t_safe = np.where(t_len > 0.0, t_len, 1.0)
-    gain = d / t_safe**k
-    zero = np.zeros((1, 1))
-    lead = np.broadcast_shapes(z0.shape[:-1], d.shape, t_len.shape, tau.shape[:-1])
-    out = np.empty((*lead, tau.shape[-1], model.n_states))
-    pieces = profile.derivative_pieces(k)
-    z = np.broadcast_to(z0, (*lead, model.n_states))
-    s = tau / t_safe[..., None]
-    for idx, piece in enumerate(pieces):
-        u = qp.scale(piece.coeffs, gain)
-        u1, u2 = (u, zero) if moving == 1 else (zero, u)
-        h = (piece.s1 - piece.s0) * t_safe
-        coeffs = chain_coefficients(model, z, u1, u2, h, piece.w)
-        last = idx == len(pieces) - 1
-        inside = (s >= piece.s0) if idx else np.ones(s.shape, dtype=bool)
-        if not last:
-            inside &= s < piece.s1
-        x = (s - piece.s0) / (piece.s1 - piece.s0)
-        values = np.moveaxis(qp.evaluate(coeffs, piece.w, x[..., None, :]), -2, -1)
-        out = np.where(inside[..., None], values, out) if idx else values
-        if not last:
-            z = qp.at_one(coeffs, piece.w)
-    return out
+    tpl = _template(moving, profile, model)
+    lead = np.broadcast_shapes(z.shape[:-1], d.shape, t_len.shape, tau.shape[:-1])
+    m = tau.shape[-1]
+    weights = _pair_weights(
+        tpl,
+        np.broadcast_to(d, lead),
+        np.broadcast_to(t_safe, lead),
+        np.broadcast_to(z, (*lead, model.n_states)),
+    ).reshape(len(tpl.outputs), -1)
+    s = (np.broadcast_to(tau, (*lead, m)) / np.broadcast_to(t_safe, lead)[..., None]).reshape(-1, m)
+    n_points = s.size
+    flat_s = s.reshape(-1)
+    owner = np.repeat(np.arange(s.shape[0]), m) if m > 1 else None
+    weighted = np.empty((len(tpl.outputs), n_points))
+    last = len(tpl.pieces) - 1
+    for lo in range(0, n_points, _POINTS_PER_CHUNK):
+        sl = slice(lo, lo + _POINTS_PER_CHUNK)
+        s_c = flat_s[sl]
+        w_c = weights[:, sl] if owner is None else weights[:, owner[sl]]
+        if not last:  # one piece (the sinusoid): no masks
+            weighted[:, sl] = w_c * qp.evaluate_rows(tpl.pieces[0].rows, tpl.pieces[0].w, s_c)
+            continue
+        for idx, piece in enumerate(tpl.pieces):
+            mask = (s_c >= piece.s0) if idx else np.ones(s_c.shape, dtype=bool)
+            if idx < last:
+                mask &= s_c < piece.s1
+            if not mask.any():
+                continue
+            x = (s_c[mask] - piece.s0) / (piece.s1 - piece.s0)
+            values = qp.evaluate_rows(piece.rows, piece.w, x)  # (R, points)
+            weighted[:, sl][:, mask] = w_c[:, mask] * values
+    return _combine(tpl, weighted, model.n_states).reshape(*lead, m, model.n_states)
 
 
 def single_input_end(
@@ -111,18 +257,11 @@ def single_input_end(
     -------
     ndarray, shape (..., n_states)
     """
-    if moving not in (1, 2):
-        raise ValueError(f"moving input must be 1 or 2, got {moving!r}")
-    z = np.asarray(z0, dtype=np.float64)
-    d = np.asarray(displacement, dtype=np.float64)
-    t_len = np.asarray(duration, dtype=np.float64)
-    t_safe = np.where(t_len > 0.0, t_len, 1.0)
-    gain = d / t_safe**model.order
-    zero = np.zeros((1, 1))
+    z, d, t_len, t_safe = _prepare(moving, displacement, duration, z0)
+    tpl = _template(moving, profile, model)
     lead = np.broadcast_shapes(z.shape[:-1], d.shape, t_len.shape)
-    z = np.broadcast_to(z, (*lead, model.n_states))
-    for piece in profile.derivative_pieces(model.order):
-        u = qp.scale(piece.coeffs, gain)
-        u1, u2 = (u, zero) if moving == 1 else (zero, u)
-        z = chain_end(model, z, u1, u2, (piece.s1 - piece.s0) * t_safe, piece.w)
-    return np.where((t_len > 0.0)[..., None], z, np.asarray(z0, dtype=np.float64))
+    zb = np.broadcast_to(z, (*lead, model.n_states))
+    weighted = _pair_weights(tpl, np.broadcast_to(d, lead), np.broadcast_to(t_safe, lead), zb)
+    weighted *= tpl.end.reshape(-1, *(1,) * len(lead))
+    end = _combine(tpl, weighted, model.n_states)
+    return np.where((t_len > 0.0)[..., None], end, zb)

@@ -14,13 +14,46 @@ from .errors import NotAtRestError
 FloatArray = NDArray[np.float64]
 
 
-def as_float_array(value: ArrayLike, name: str) -> FloatArray:
-    """Convert ``value`` to a float64 array, rejecting non-numeric and non-finite input."""
+def finite_real_list(value: list[Any] | tuple[Any, ...]) -> bool:
+    """Whether a flat list holds only finite real numbers (``False`` for anything else)."""
     try:
-        arr = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
+        return all(map(math.isfinite, value))
+    except (TypeError, OverflowError):  # complex, str, nested, or an int beyond float range
+        return False
+
+
+#: numpy kinds accepted where real numbers are meant: signed/unsigned integers and floats.
+_REAL_KINDS = frozenset("iuf")
+
+
+def as_float_array(value: ArrayLike, name: str) -> FloatArray:
+    """Convert ``value`` to a float64 array of finite real numbers.
+
+    Integers and floats (and sequences of them) are accepted; complex, boolean, object,
+    string and date arrays raise ``TypeError`` instead of being coerced (numpy would drop
+    an imaginary part or parse a string); NaN and inf raise ``ValueError``.
+    """
+    if (type(value) is list or type(value) is tuple) and finite_real_list(value):
+        # A flat list of finite numbers (the scalar planning hot path).
+        return np.array(value, dtype=np.float64)
+    try:
+        raw = np.asarray(value)
+    except (TypeError, ValueError, OverflowError) as exc:
         raise TypeError(f"{name} must be an array of real numbers, got {value!r}") from exc
-    # For a handful of numbers (the scalar planning hot path) Python's check is faster.
+    if raw.dtype.kind not in _REAL_KINDS:
+        what = {
+            "c": "complex",
+            "b": "boolean",
+            "O": "non-numeric or out-of-range",
+            "U": "string",
+            "S": "string",
+        }.get(raw.dtype.kind, f"{raw.dtype}")
+        raise TypeError(
+            f"{name} must be an array of real numbers, got {what} values {value!r}; "
+            "convert them to floats explicitly"
+        )
+    arr = raw.astype(np.float64, copy=False)
+    # For a handful of numbers Python's check is faster than numpy's.
     finite = (
         all(map(math.isfinite, arr.ravel().tolist()))
         if arr.size <= 16

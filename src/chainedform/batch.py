@@ -97,13 +97,57 @@ class BatchPlan:
         object.__setattr__(self, "displacements", disp)
         object.__setattr__(self, "durations", dur)
 
+    @classmethod
+    def _trusted(
+        cls,
+        start: FloatArray,
+        moving: tuple[int, ...],
+        profiles: tuple[Profile, ...],
+        displacements: FloatArray,
+        durations: FloatArray,
+        meta: dict[str, Any] | None,
+        model: ChainedForm,
+    ) -> BatchPlan:
+        """Build without validation, for planners whose arrays are already checked.
+
+        ``start`` must be finite of shape ``(N, model.n_states)``, or ``(N, length)``
+        positions at rest (their full states are made on first use), ``displacements``
+        finite of shape ``(N, P)``, ``durations`` positive of shape ``(P,)`` or
+        ``(N, P)``, and every profile must support the model's order.
+        """
+        batch = object.__new__(cls)
+        if start.shape[-1] == model.n_states:
+            batch.__dict__["start"] = start
+        else:
+            batch.__dict__["_start_positions"] = start
+        batch.__dict__.update(
+            moving=moving,
+            profiles=profiles,
+            displacements=displacements,
+            durations=durations,
+            meta=meta,
+            model=model,
+        )
+        return batch
+
+    def __getattr__(self, name: str) -> Any:
+        # Only reached for ``start`` of a batch planned from positions: allocating the
+        # (N, n_states) array costs more than planning the batch, so it waits for first use.
+        positions = self.__dict__.get("_start_positions")
+        if positions is None or name != "start":
+            raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+        full = self.model.state(positions, "start")
+        full.flags.writeable = False
+        self.__dict__["start"] = full
+        return full
+
     @cached_property
     def step_durations(self) -> FloatArray:
         """Duration of each step in each problem (0 for dropped steps), shape ``(N, P)``."""
         return np.where(self.displacements != 0.0, self.durations, 0.0)
 
     def __len__(self) -> int:
-        return int(self.start.shape[0])
+        return int(self.displacements.shape[0])
 
     @property
     def n_steps(self) -> int:

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ._validation import FloatArray, as_float_array
+from ._validation import FloatArray, as_float_array, finite_real_list
 from .errors import NotAtRestError
 
 __all__ = ["SECOND_ORDER", "ChainedForm"]
@@ -88,8 +88,13 @@ class ChainedForm:
         ndarray, shape (..., n_states)
             A new array (positions are completed with zero derivatives).
         """
-        arr = as_float_array(value, name)
         n = self.length
+        if (type(value) is list or type(value) is tuple) and not at_rest:
+            # One state from Python numbers: the scalar planning path.
+            size = len(value)
+            if size == n and n != self.n_states and finite_real_list(value):
+                return np.array([*value, *(0.0,) * (self.n_states - n)], dtype=np.float64)
+        arr = as_float_array(value, name)
         if arr.ndim == 1 and not at_rest:  # one state: the scalar planning path
             if arr.shape[0] == self.n_states:
                 return np.array(arr, dtype=np.float64)

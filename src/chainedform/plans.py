@@ -38,6 +38,20 @@ __all__ = ["Plan"]
 TIME_RTOL = 1e-12
 
 
+_SEGMENT_TYPES: set[type] = set()
+
+
+def _check_segment(k: int, seg: object) -> None:
+    """``TypeError`` unless ``seg`` implements :class:`Segment` (passing types are remembered:
+    isinstance against a runtime Protocol is slow)."""
+    if not isinstance(seg, Segment):
+        raise TypeError(
+            f"segments[{k}] must be a segment (Phase, PolynomialSegment, ...), got "
+            f"{type(seg).__name__} {seg!r:.60}"
+        )
+    _SEGMENT_TYPES.add(type(seg))
+
+
 @dataclass(frozen=True, eq=False)
 class Plan:
     """A motion plan: start state and contiguous segments with exact closed-form flows.
@@ -79,9 +93,16 @@ class Plan:
             raise ValueError(f"start must contain only finite numbers, got {start.tolist()}")
         start.setflags(write=False)
         object.__setattr__(self, "start", start)
-        segments = tuple(self.segments)
+        try:
+            segments = tuple(self.segments)
+        except TypeError:
+            raise TypeError(
+                f"segments must be a sequence of segments, got {type(self.segments).__name__}"
+            ) from None
         object.__setattr__(self, "segments", segments)
         for k, seg in enumerate(segments):
+            if type(seg) not in _SEGMENT_TYPES:
+                _check_segment(k, seg)
             order = getattr(seg, "order", self.model.order)
             if order != self.model.order:
                 raise ValueError(
@@ -118,12 +139,13 @@ class Plan:
         """
         plan = object.__new__(cls)
         start.setflags(write=False)
-        setter = object.__setattr__
-        setter(plan, "start", start)
-        setter(plan, "segments", segments)
-        setter(plan, "t0", float(segments[0].start) if segments else 0.0)
-        setter(plan, "meta", meta)
-        setter(plan, "model", model)
+        plan.__dict__.update(
+            start=start,
+            segments=segments,
+            t0=float(segments[0].start) if segments else 0.0,
+            meta=meta,
+            model=model,
+        )
         return plan
 
     # ----------------------------------------------------------------- structure

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ._validation import FloatArray, positive_float
+from ._validation import FloatArray, as_float_array, positive_float
 from .model import SECOND_ORDER, ChainedForm
 
 __all__ = ["PROBLEM_OPTIONS", "Problem", "as_model", "input_bounds"]
@@ -62,14 +62,45 @@ def input_bounds(value: Any, name: str = "max_input") -> tuple[float, float]:
 
 
 def _at_rest(z: FloatArray, length: int) -> bool:
-    rest = z[..., length:]
-    # A handful of numbers (the scalar planning path): Python is faster than numpy here.
-    return not any(rest.ravel().tolist()) if rest.size <= 16 else not rest.any()
+    if z.ndim == 1:  # a handful of numbers (the scalar planning path): Python is faster
+        return not any(z[length:].tolist())
+    return not z[..., length:].any()
 
 
-def _readonly(arr: FloatArray) -> FloatArray:
-    arr.setflags(write=False)
-    return arr
+def _boundary(m: ChainedForm, value: ArrayLike, name: str) -> FloatArray:
+    """A validated state; a batch of positions ``(N, length)`` stays positions."""
+    if isinstance(value, np.ndarray) and value.ndim == 2 and value.shape[1] == m.length:
+        if m.length != m.n_states:
+            return as_float_array(value, name)
+    return m.state(value, name)
+
+
+def _batch_states(m: ChainedForm, z0: FloatArray, zf: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Start and goal of a batch, broadcast to one shape ``(N, n_states)`` or ``(N, length)``.
+
+    Positions stay positions only when both are given as positions.
+    """
+    for name, z in (("start", z0), ("goal", zf)):
+        if z.ndim > 2:
+            raise ValueError(
+                f"{name} must be one state or a batch of shape (N, {m.n_states}), got "
+                f"shape {z.shape}"
+            )
+    if z0.shape[-1] != zf.shape[-1]:  # one of them positions: drop zero derivatives, or add
+        n = m.length
+        if _at_rest(z0, n) and _at_rest(zf, n):
+            z0, zf = z0[..., :n], zf[..., :n]
+        else:
+            z0, zf = m.state(z0, "start"), m.state(zf, "goal")
+    a, b = np.atleast_2d(z0), np.atleast_2d(zf)
+    if a.shape[0] != b.shape[0] and 1 not in (a.shape[0], b.shape[0]):
+        raise ValueError(
+            f"start and goal batches differ in size: {a.shape[0]} and {b.shape[0]}; give one "
+            "state, or N states, for each"
+        )
+    # One state against N is a broadcast view (no copy): the problem's arrays are read-only.
+    shape = (max(a.shape[0], b.shape[0]), a.shape[1])
+    return np.broadcast_to(a, shape), np.broadcast_to(b, shape)
 
 
 @dataclass(frozen=True, eq=False)
@@ -89,6 +120,8 @@ class Problem:
     max_abs_xi2 : float or None
         Bound on ``abs(xi2)`` along the motion.
 
+    Notes
+    -----
     Build it with :meth:`build`, which validates every field; the constructor
     trusts its arguments.
     """
@@ -134,50 +167,59 @@ class Problem:
             Naming the argument and what it needs.
         """
         m = as_model(model)
-        z0 = m.state(start, "start")
-        zf = m.state(goal, "goal")
-        for name, z in (("start", z0), ("goal", zf)):
-            if z.ndim > 2:
-                raise ValueError(
-                    f"{name} must be one state or a batch of shape (N, {m.n_states}), got "
-                    f"shape {z.shape}"
-                )
-        if z0.ndim == 2 or zf.ndim == 2:
-            a, b = np.atleast_2d(z0), np.atleast_2d(zf)
-            if a.shape[0] != b.shape[0] and 1 not in (a.shape[0], b.shape[0]):
-                raise ValueError(
-                    f"start and goal batches differ in size: {a.shape[0]} and {b.shape[0]}"
-                )
-            z0, zf = (np.array(v) for v in np.broadcast_arrays(a, b))
-        return cls(
+        z0 = _boundary(m, start, "start")
+        zf = _boundary(m, goal, "goal")
+        if z0.ndim != 1 or zf.ndim != 1:
+            z0, zf = _batch_states(m, z0, zf)
+        z0.flags.writeable = False
+        zf.flags.writeable = False
+        problem = object.__new__(cls)  # validated here: the dataclass constructor trusts
+        fields = problem.__dict__
+        fields.update(
             model=m,
-            start=_readonly(z0),
-            goal=_readonly(zf),
             total_duration=(
                 None if total_duration is None else positive_float(total_duration, "total_duration")
             ),
             max_input=None if max_input is None else input_bounds(max_input),
             max_abs_xi2=None if max_abs_xi2 is None else positive_float(max_abs_xi2, "max_abs_xi2"),
         )
+        if z0.shape[-1] == m.n_states:
+            fields.update(start=z0, goal=zf, _rest=(_at_rest(z0, m.length), _at_rest(zf, m.length)))
+        else:  # a batch given as positions: full states are made on first use
+            fields.update(_positions=(z0, zf), _rest=(True, True))
+        return problem
+
+    def __getattr__(self, name: str) -> Any:
+        # Only reached for the full states of a batch given as positions: allocating
+        # (N, n_states) fresh arrays costs more than planning the batch, so it waits.
+        positions = self.__dict__.get("_positions")
+        if positions is None or name not in ("start", "goal"):
+            raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+        full = self.model.state(positions[name == "goal"], name)
+        full.flags.writeable = False
+        self.__dict__[name] = full
+        return full
 
     # ------------------------------------------------------------------ shape
     @property
     def is_batch(self) -> bool:
         """Whether this is a batch of problems (``start`` of shape ``(N, n_states)``)."""
-        return self.start.ndim == 2
+        return self.start_positions.ndim == 2
 
     def __len__(self) -> int:
-        return int(self.start.shape[0]) if self.is_batch else 1
+        return int(self.start_positions.shape[0]) if self.is_batch else 1
 
     @property
     def start_positions(self) -> FloatArray:
         """``xi1..xin`` of the start, shape ``(..., n)``."""
-        return self.start[..., : self.model.length]
+        positions = self.__dict__.get("_positions")
+        return positions[0] if positions is not None else self.start[..., : self.model.length]
 
     @property
     def goal_positions(self) -> FloatArray:
         """``xi1..xin`` of the goal, shape ``(..., n)``."""
-        return self.goal[..., : self.model.length]
+        positions = self.__dict__.get("_positions")
+        return positions[1] if positions is not None else self.goal[..., : self.model.length]
 
     @property
     def start_at_rest(self) -> bool:

@@ -31,6 +31,7 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ._file_checks import check_segment_entry
 from ._flow import (
     InputPiece,
     pieces_end,
@@ -263,13 +264,14 @@ class Phase(SegmentBase):
         profile that supports ``order``. Planning builds several phases per call.
         """
         phase = object.__new__(cls)
-        setter = object.__setattr__
-        setter(phase, "input", moving)
-        setter(phase, "start", start)
-        setter(phase, "duration", duration)
-        setter(phase, "displacement", displacement)
-        setter(phase, "profile", profile)
-        setter(phase, "order", order)
+        phase.__dict__.update(
+            input=moving,
+            start=start,
+            duration=duration,
+            displacement=displacement,
+            profile=profile,
+            order=order,
+        )
         return phase
 
     @property
@@ -407,10 +409,11 @@ def segment_from_dict(data: Mapping[str, Any], model: ChainedForm = SECOND_ORDER
     kind = data.get("kind", "rest_to_rest")
     try:
         reader = _SEGMENT_READERS[kind]
-    except KeyError:
+    except (KeyError, TypeError):
         raise PlanFormatError(
             f"unknown segment kind {kind!r}; known kinds: {', '.join(sorted(_SEGMENT_READERS))}"
         ) from None
+    check_segment_entry(data, kind)  # types and sizes of the built-in kinds' fields
     return reader(data, model)
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 from ..model import ChainedForm
 
@@ -32,11 +33,7 @@ class ModelSet:
     def __contains__(self, model: object) -> bool:
         if not isinstance(model, ChainedForm):
             return False
-        return any(
-            (orders is None or model.order in orders)
-            and (lengths is None or model.length in lengths)
-            for orders, lengths in self.rectangles
-        )
+        return _contains(self.rectangles, model.order, model.length)
 
     def describe(self) -> str:
         """Readable description, e.g. ``"order 2 with length 3; order 1 with any length"``."""
@@ -48,6 +45,18 @@ class ModelSet:
             n = "any length" if lengths is None else "length " + "/".join(map(str, lengths))
             parts.append(f"{o} with {n}")
         return "; ".join(parts)
+
+
+@lru_cache(maxsize=1024)  # every plan() call asks: remember the answers
+def _contains(
+    rectangles: tuple[tuple[tuple[int, ...] | None, tuple[int, ...] | None], ...],
+    order: int,
+    length: int,
+) -> bool:
+    return any(
+        (orders is None or order in orders) and (lengths is None or length in lengths)
+        for orders, lengths in rectangles
+    )
 
 
 ANY_MODEL = ModelSet.of(None, None)

@@ -219,12 +219,13 @@ def first_order_sequence(start: ArrayLike, goal: ArrayLike, level: float = 1.0) 
     n = x0.size
     xf = _positions(goal, "goal", n)
     c = _level(level)
-    target, size = _moment_targets(x0, xf)
+    moments, sizes = _moment_targets(x0, xf)
     steps: list[Step] = []
     xi2 = float(x0[1])
     r = float(xf[0] - x0[0])
+    target, size = moments.tolist(), sizes.tolist()
     for q in range(1, n - 1):
-        need = float(target[q])
+        need = target[q]
         if abs(need) <= _NEGLIGIBLE * size[q]:
             continue
         toward = -1.0 if r > 0.0 else 1.0
@@ -233,10 +234,10 @@ def first_order_sequence(start: ArrayLike, goal: ArrayLike, level: float = 1.0) 
         for i in range(1, q + 1):
             lev = delta * (-1) ** (q + i - 1) * math.comb(q - 1, i - 1)
             r_next = r + h
-            powers = np.arange(n - 1)
-            contribution = lev * (r**powers - r_next**powers)
-            target[q + 1 :] -= contribution[q + 1 :]
-            size[q + 1 :] += np.abs(contribution[q + 1 :])
+            for p in range(q + 1, n - 1):  # a few numbers: Python beats numpy here
+                contribution = lev * (r**p - r_next**p)
+                target[p] -= contribution
+                size[p] += abs(contribution)
             xi2 = _close_u2(steps, xi2, lev)
             steps.append((1, -h))
             r = r_next
@@ -552,9 +553,16 @@ def sequence_end_state(
             w -= k_res * c * disp * disp
             x[2] += c * disp
         else:
-            tail = x[1:].copy()
-            for j in range(1, tail.size):
-                x[j + 1] = sum(tail[j - m] * disp**m / math.factorial(m) for m in range(j + 1))
+            # exp(D N) on (xi2..xin): new xi_{j+2} = sum_m xi_{j+2-m} D**m / m!, m = 0..j
+            tail = x[1:].tolist()
+            taylor = [1.0]
+            for m in range(1, len(tail)):
+                taylor.append(taylor[-1] * disp / m)
+            for j in range(1, len(tail)):
+                acc = 0.0
+                for m in range(j + 1):
+                    acc += tail[j - m] * taylor[m]
+                x[j + 1] = acc
         x[0] += disp
     out = np.zeros(order * length)
     out[:length] = x

@@ -132,7 +132,14 @@ def plan_long_chain(
         duration = (
             1.0 if phase_duration is None else positive_float(phase_duration, "phase_duration")
         )
-    segments = [Phase(i, n * duration, duration, d, prof, k) for n, (i, d) in enumerate(steps)]
+    if not (0.0 < duration < math.inf and all(map(math.isfinite, (d for _, d in steps)))):
+        raise SolverError(
+            f"state_switching: the phases of this problem overflow (duration {duration!r}); "
+            "rescale the problem or choose a switch_value nearer its size"
+        )
+    segments = [
+        Phase._trusted(i, n * duration, duration, d, prof, k) for n, (i, d) in enumerate(steps)
+    ]
     meta: dict[str, Any] = {
         "method": "state_switching",
         "sequence": "paper",

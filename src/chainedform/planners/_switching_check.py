@@ -62,12 +62,15 @@ def rest_to_rest_end(
         d = seg.displacement
         if seg.input == 2:
             x2 += d
-            top = max(top, abs(x2))
+            if abs(x2) > top:
+                top = abs(x2)
         else:
             shift = x2 * d
             x1 += d
             x3 += shift
-            size = max(size, abs(shift), abs(x1), abs(x3))
+            big = max(abs(shift), abs(x1), abs(x3))
+            if big > size:
+                size = big
     return (x1, x2, x3), max(size, top), top
 
 

@@ -20,7 +20,7 @@ rules are the truth table of ``docs/state_switching.md`` (tested by
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cached_property, lru_cache
 from typing import Any
 
 from .._validation import nonzero_float, positive_float
@@ -57,12 +57,12 @@ class SwitchingOptions:
     peak_coefficient: float
     energy_coefficient: float
 
-    @property
+    @cached_property
     def fixed_levels(self) -> bool:
         """Whether the levels are given: the paper's sequence with a numeric switch value."""
         return self.sequence == "paper" and isinstance(self.switch_value, float)
 
-    @property
+    @cached_property
     def is_paper_default(self) -> bool:
         """The paper's five steps with equal phases, a fixed level and no input bound."""
         return self.fixed_levels and self.objective is None and self.max_input is None

@@ -110,15 +110,16 @@ def _phases(
     disp: Sequence[float], durations: Sequence[float], t0: float, opts: SwitchingOptions
 ) -> tuple[tuple[Phase, ...], float]:
     """The phases of the non-empty slots from ``t0`` (Python floats), and the end time."""
-    phases = []
+    phases: list[Phase] = []
+    append = phases.append
     t = t0
     prof, order = opts.profile, opts.order
     trusted = Phase._trusted
     for moving, d, dur in zip(STEP_INPUTS, disp, durations, strict=True):
         if d != 0.0 and dur > 0.0:
-            if not (math.isfinite(d) and dur < math.inf):
+            if not (-math.inf < d < math.inf and dur < math.inf):
                 Phase(moving, t, dur, d, prof, order)  # raises its readable error
-            phases.append(trusted(moving, t, dur, d, prof, order))
+            append(trusted(moving, t, dur, d, prof, order))
             t += dur
     return tuple(phases), t
 

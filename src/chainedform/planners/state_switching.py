@@ -217,7 +217,7 @@ def solve_state_switching(
     if problem.is_batch:
         return _batch(problem, opts, sequence=sequence, objective=objective)
     model = problem.model
-    z0 = np.array(problem.start, dtype=np.float64)  # a private copy, owned by the plan
+    z0 = problem.start  # read-only, so the plan may share it
     start = z0.tolist()
     goal = problem.goal.tolist()
     meta = _meta(opts, goal)
@@ -342,8 +342,13 @@ def _batch(
         meta["profile"] = opts.profile.name
     # Shared step durations: BatchPlan drops the steps whose displacement is exactly 0,
     # as the scalar planner does.
-    return BatchPlan(
-        p0, STEP_INPUTS, (opts.profile,) * 5, disp, np.full(5, dur), meta=meta, model=problem.model
+    if not np.isfinite(disp).all():
+        raise ValueError(
+            "the step displacements overflow for some problems; rescale the problems or use a "
+            "larger switch_value"
+        )
+    return BatchPlan._trusted(
+        p0, STEP_INPUTS, (opts.profile,) * 5, disp, np.full(5, dur), meta, problem.model
     )
 
 
