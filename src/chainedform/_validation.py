@@ -82,6 +82,72 @@ def positive_float(value: Any, name: str) -> float:
     return out
 
 
+#: The representable range of planning values: magnitudes of positions, levels and bounds
+#: up to ``MAX_MAGNITUDE`` (their squares and products stay finite), durations in
+#: ``[MIN_DURATION, MAX_DURATION]`` seconds (the powers ``T**(2k - 1)`` of a phase's energy
+#: stay normal floating-point numbers for the chain orders planned). Values outside are
+#: refused up front; inside, a plan whose inputs or energy would still overflow is refused
+#: by its planner's check.
+MAX_MAGNITUDE = 1e100
+MIN_MAGNITUDE = 1e-100
+MIN_DURATION = 1e-30
+MAX_DURATION = 1e30
+
+
+def duration_float(value: Any, name: str) -> float:
+    """A duration in s, positive and within ``[MIN_DURATION, MAX_DURATION]``."""
+    out = positive_float(value, name)
+    if not MIN_DURATION <= out <= MAX_DURATION:
+        raise ValueError(
+            f"{name}={out!r} s is outside the representable range [{MIN_DURATION:g}, "
+            f"{MAX_DURATION:g}] s; rescale time (a plan of duration T for a problem is the plan "
+            "of duration 1 with inputs scaled by T**order)"
+        )
+    return out
+
+
+def magnitude_float(value: Any, name: str, *, nonzero: bool = True) -> float:
+    """A finite number with ``MIN_MAGNITUDE <= abs(value) <= MAX_MAGNITUDE`` (or 0 if allowed)."""
+    out = finite_float(value, name)
+    if out == 0.0:
+        if nonzero:
+            raise ValueError(f"{name} must be non-zero, got {out!r}")
+        return out
+    if not MIN_MAGNITUDE <= abs(out) <= MAX_MAGNITUDE:
+        raise ValueError(
+            f"{name}={out!r} is outside the representable range {MIN_MAGNITUDE:g} <= abs({name}) "
+            f"<= {MAX_MAGNITUDE:g}; rescale the problem"
+        )
+    return out
+
+
+def check_magnitudes(arr: FloatArray, name: str) -> None:
+    """``ValueError`` if a state component exceeds ``MAX_MAGNITUDE`` in magnitude."""
+    big = (
+        float(np.max(np.abs(arr), initial=0.0))
+        if arr.size > 16
+        else max(map(abs, arr.ravel().tolist()), default=0.0)
+    )
+    if big > MAX_MAGNITUDE:
+        raise ValueError(
+            f"{name} has a component of magnitude {big:.3g}, beyond the representable range "
+            f"(abs <= {MAX_MAGNITUDE:g}); rescale the problem"
+        )
+
+
+def over_power(x: float, t: float, p: int) -> float:
+    """``x / t**p`` for floats, ``inf`` or 0 where it leaves the floating-point range
+    (Python's ``**`` raises ``OverflowError`` there, and a ``t**p`` that underflows to 0
+    would divide by zero)."""
+    try:
+        return x / t**p
+    except (OverflowError, ZeroDivisionError):
+        if x == 0.0:
+            return 0.0
+        with np.errstate(all="ignore"):
+            return float(np.float64(x) / np.float64(t) ** p)
+
+
 def nonzero_float(value: Any, name: str) -> float:
     """Return ``value`` as a finite, non-zero float or raise."""
     out = finite_float(value, name)

@@ -56,6 +56,10 @@ class BatchPlan:
         Metadata copied to every ``batch[i]``.
     model : ChainedForm, optional
         The chained form (default: the paper's system).
+    status : dict, optional
+        The planner's verification (as :attr:`Plan.status <chainedform.Plan.status>`;
+        ``end_error`` and ``relative_error`` are the largest over the batch), which
+        ``batch[i]`` carries too.
     """
 
     start: FloatArray
@@ -65,6 +69,7 @@ class BatchPlan:
     durations: FloatArray
     meta: dict[str, Any] | None = None
     model: ChainedForm = SECOND_ORDER
+    status: dict[str, Any] | None = None
 
     def __post_init__(self) -> None:
         start = as_float_array(self.start, "start")
@@ -107,6 +112,7 @@ class BatchPlan:
         durations: FloatArray,
         meta: dict[str, Any] | None,
         model: ChainedForm,
+        status: dict[str, Any] | None = None,
     ) -> BatchPlan:
         """Build without validation, for planners whose arrays are already checked.
 
@@ -127,6 +133,7 @@ class BatchPlan:
             durations=durations,
             meta=meta,
             model=model,
+            status=status,
         )
         return batch
 
@@ -316,7 +323,8 @@ class BatchPlan:
                 segments.append(Phase(self.moving[k], t, dur, disp, prof, self.model.order))
                 t += dur
         meta = None if self.meta is None else dict(self.meta)
-        return Plan(self.start[i], tuple(segments), meta=meta, model=self.model)
+        status = None if self.status is None else dict(self.status)
+        return Plan(self.start[i], tuple(segments), meta=meta, model=self.model, status=status)
 
     def __iter__(self):  # type: ignore[no-untyped-def]
         return (self[i] for i in range(len(self)))

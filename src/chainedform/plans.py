@@ -69,6 +69,13 @@ class Plan:
         Metadata (method, options, goal), written to plan files.
     model : ChainedForm, optional
         The chained form the plan drives (default: the paper's system).
+    status : dict, optional
+        The planner's verification of the plan, set by :func:`chainedform.plan`'s
+        planners (``None`` for plans built by hand): ``verified`` (bool), ``end_error``
+        (largest ``abs(final_state - goal)``), ``tolerance`` (the largest accepted:
+        ``1e-9`` of the problem's scale), ``margins`` (bound minus exact peak for each
+        bound given: ``max_input`` as ``[m1, m2]``, ``max_abs_xi2``) and, where a
+        numerical solver ran, ``solver`` (its own report). Written to plan files.
     """
 
     start: FloatArray
@@ -76,6 +83,7 @@ class Plan:
     t0: float = 0.0
     meta: dict[str, Any] | None = None
     model: ChainedForm = SECOND_ORDER
+    status: dict[str, Any] | None = None
 
     def __post_init__(self) -> None:
         try:
@@ -145,8 +153,13 @@ class Plan:
             t0=float(segments[0].start) if segments else 0.0,
             meta=meta,
             model=model,
+            status=None,
         )
         return plan
+
+    def _record_status(self, status: dict[str, Any]) -> None:
+        """Record the planner's verification (once, before the plan is returned)."""
+        object.__setattr__(self, "status", status)
 
     # ----------------------------------------------------------------- structure
     def __len__(self) -> int:
@@ -325,6 +338,8 @@ class Plan:
             out["t0"] = self.t0
         if self.meta:
             out["meta"] = jsonable(self.meta)
+        if self.status is not None:
+            out["status"] = jsonable(self.status)
         return out
 
     # ------------------------------------------------------------------- interop

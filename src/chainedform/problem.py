@@ -18,7 +18,16 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ._validation import FloatArray, as_float_array, positive_float
+from ._validation import (
+    MAX_MAGNITUDE,
+    FloatArray,
+    as_float_array,
+    check_magnitudes,
+    duration_float,
+    magnitude_float,
+    positive_float,
+)
+from .errors import InfeasibleError
 from .model import SECOND_ORDER, ChainedForm
 
 __all__ = ["PROBLEM_OPTIONS", "Problem", "as_model", "input_bounds"]
@@ -39,10 +48,15 @@ def as_model(model: ChainedForm | None) -> ChainedForm:
     return model
 
 
+def _input_bound(value: Any, name: str) -> float:
+    u = positive_float(value, name)
+    return magnitude_float(u, name)
+
+
 def input_bounds(value: Any, name: str = "max_input") -> tuple[float, float]:
     """Validate input bounds: one positive number for both inputs, or a pair ``(U1, U2)``."""
     if isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool):
-        u = positive_float(value, name)
+        u = _input_bound(value, name)
         return (u, u)
     if isinstance(value, (str, bytes)) or not isinstance(value, (Sequence, np.ndarray)):
         raise TypeError(
@@ -55,7 +69,7 @@ def input_bounds(value: Any, name: str = "max_input") -> tuple[float, float]:
     for i, item in enumerate(value):
         label = f"{name}[{i}] (U{i + 1})"
         try:
-            out.append(positive_float(item, label))
+            out.append(_input_bound(item, label))
         except TypeError as exc:
             raise ValueError(str(exc)) from None
     return (out[0], out[1])
@@ -65,6 +79,18 @@ def _at_rest(z: FloatArray, length: int) -> bool:
     if z.ndim == 1:  # a handful of numbers (the scalar planning path): Python is faster
         return not any(z[length:].tolist())
     return not z[..., length:].any()
+
+
+def _xi2_bound(value: Any, z0: FloatArray, zf: FloatArray) -> float:
+    """``max_abs_xi2``, which the start and the goal must already keep."""
+    bound = magnitude_float(positive_float(value, "max_abs_xi2"), "max_abs_xi2")
+    need = max(float(np.max(np.abs(z0[..., 1]))), float(np.max(np.abs(zf[..., 1]))))
+    if need > bound:
+        raise InfeasibleError(
+            f"max_abs_xi2={bound!r} is broken by the start or the goal already (abs(xi2) = "
+            f"{need!r} there); the smallest bound that works is max_abs_xi2={need!r}"
+        )
+    return bound
 
 
 def _boundary(m: ChainedForm, value: ArrayLike, name: str) -> FloatArray:
@@ -171,6 +197,17 @@ class Problem:
         zf = _boundary(m, goal, "goal")
         if z0.ndim != 1 or zf.ndim != 1:
             z0, zf = _batch_states(m, z0, zf)
+        if z0.ndim == 1:  # one problem: checks on Python floats (the scalar hot path)
+            v0, vf = z0.tolist(), zf.tolist()
+            if max(map(abs, v0)) > MAX_MAGNITUDE or max(map(abs, vf)) > MAX_MAGNITUDE:
+                check_magnitudes(z0, "start")
+                check_magnitudes(zf, "goal")
+            n = m.length
+            rest = (not any(v0[n:]), not any(vf[n:]))
+        else:
+            check_magnitudes(z0, "start")
+            check_magnitudes(zf, "goal")
+            rest = (_at_rest(z0, m.length), _at_rest(zf, m.length))
         z0.flags.writeable = False
         zf.flags.writeable = False
         problem = object.__new__(cls)  # validated here: the dataclass constructor trusts
@@ -178,13 +215,13 @@ class Problem:
         fields.update(
             model=m,
             total_duration=(
-                None if total_duration is None else positive_float(total_duration, "total_duration")
+                None if total_duration is None else duration_float(total_duration, "total_duration")
             ),
             max_input=None if max_input is None else input_bounds(max_input),
-            max_abs_xi2=None if max_abs_xi2 is None else positive_float(max_abs_xi2, "max_abs_xi2"),
+            max_abs_xi2=None if max_abs_xi2 is None else _xi2_bound(max_abs_xi2, z0, zf),
         )
         if z0.shape[-1] == m.n_states:
-            fields.update(start=z0, goal=zf, _rest=(_at_rest(z0, m.length), _at_rest(zf, m.length)))
+            fields.update(start=z0, goal=zf, _rest=rest)
         else:  # a batch given as positions: full states are made on first use
             fields.update(_positions=(z0, zf), _rest=(True, True))
         return problem

@@ -37,7 +37,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from . import _quasipoly as qp
-from ._validation import FloatArray, positive_float
+from ._validation import FloatArray, finite_float, positive_float
 
 __all__ = [
     "BangBang",
@@ -465,7 +465,9 @@ def min_duration(
     """
     prof = get_profile(profile)
     bound = positive_float(max_input, "max_input")
-    ratio = prof.peak_coefficient_at(order) * abs(float(displacement)) / bound
+    ratio = (
+        prof.peak_coefficient_at(order) * abs(finite_float(displacement, "displacement")) / bound
+    )
     return math.sqrt(ratio) if order == 2 else float(ratio ** (1.0 / order))
 
 

@@ -41,7 +41,7 @@ from ._flow import (
     pieces_peaks,
 )
 from ._single_input import single_input_end, single_input_flow
-from ._validation import FloatArray
+from ._validation import FloatArray, over_power
 from .errors import PlanFormatError
 from .model import SECOND_ORDER, ChainedForm
 from .profiles import PiecewiseProfile, Profile, Sinusoid, get_profile
@@ -289,7 +289,7 @@ class Phase(SegmentBase):
 
     @cached_property
     def _pieces(self) -> tuple[InputPiece, ...]:
-        gain = self.displacement / self.duration**self.order
+        gain = over_power(self.displacement, self.duration, self.order)
         zero = np.zeros((1, 1))
         out = []
         for piece in self.profile.derivative_pieces(self.order):
@@ -327,19 +327,14 @@ class Phase(SegmentBase):
 
     def energy(self) -> float:
         """Exact input energy ``c D**2 / T**(2k - 1)``, ``c`` the profile's energy coefficient."""
-        return (
-            self.profile.energy_coefficient_at(self.order)
-            * self.displacement**2
-            / self.duration ** (2 * self.order - 1)
-        )
+        gain = over_power(self.displacement, self.duration, self.order)
+        return self.profile.energy_coefficient_at(self.order) * gain * gain * self.duration
 
     def peak_inputs(self) -> FloatArray:
         """Exact peak ``(abs(u1), abs(u2))``, shape ``(2,)``."""
         peak = np.zeros(2)
-        peak[self.input - 1] = (
-            self.profile.peak_coefficient_at(self.order)
-            * abs(self.displacement)
-            / self.duration**self.order
+        peak[self.input - 1] = self.profile.peak_coefficient_at(self.order) * abs(
+            over_power(self.displacement, self.duration, self.order)
         )
         return peak
 

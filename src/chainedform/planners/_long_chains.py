@@ -13,14 +13,15 @@ from typing import Any
 
 import numpy as np
 
-from .._validation import nonzero_float, positive_float
-from ..errors import InfeasibleError, SolverError
+from .._validation import duration_float, magnitude_float
+from ..errors import SolverError
 from ..plans import Plan
 from ..problem import Problem
 from ..profiles import Profile, get_profile
 from ..segments import Phase
 from ._capabilities import ModelSet
 from ._chain_sequences import chain_sequence, sequence_end_state
+from ._verify import verify_plan
 
 __all__ = ["GOAL_RTOL", "LONG_CHAINS", "plan_long_chain"]
 
@@ -95,7 +96,7 @@ def plan_long_chain(
             "a level c > 0 (abs(xi2) stays below it during every u1 phase)"
         )
     if switch_value is not None:
-        level = abs(nonzero_float(switch_value, "switch_value"))
+        level = abs(magnitude_float(switch_value, "switch_value"))
     else:
         level = 1.0 if problem.max_abs_xi2 is None else problem.max_abs_xi2
     prof = get_profile(profile)
@@ -130,7 +131,7 @@ def plan_long_chain(
         )
     else:
         duration = (
-            1.0 if phase_duration is None else positive_float(phase_duration, "phase_duration")
+            1.0 if phase_duration is None else duration_float(phase_duration, "phase_duration")
         )
     if not (0.0 < duration < math.inf and all(map(math.isfinite, (d for _, d in steps)))):
         raise SolverError(
@@ -163,30 +164,16 @@ def _verify(
     result: Plan, problem: Problem, end: np.ndarray, steps: tuple[tuple[int, float], ...]
 ) -> None:
     """The end state (from the sequence's closed-form end map) is the goal and every bound
-    holds (exact peaks)."""
-    miss = float(np.max(np.abs(end - problem.goal)))
-    if miss > GOAL_RTOL * max(1.0, problem.scale):
-        raise SolverError(
-            f"state_switching: the exact end state misses the goal by {miss:.3g} (rounding "
-            "with extreme levels or displacements); use a switch_value nearer the problem's size"
-        )
-    if problem.max_input is not None:
-        peaks = result.peak_inputs()
-        bounds = problem.max_input
-        if any(p > u * (1.0 + 1e-12) for p, u in zip(peaks, bounds, strict=True)):
-            raise InfeasibleError(  # pragma: no cover - the durations are chosen for it
-                f"peaks {peaks.tolist()} exceed max_input={list(bounds)}"
-            )
-    if problem.max_abs_xi2 is not None and result.segments:
-        # The rest-to-rest profiles move monotonically, so xi2's extremes are at the switches.
-        moves = [d for i, d in steps if i == 2]
-        xi2 = float(problem.start_positions[1]) + np.cumsum([0.0, *moves])
-        need = float(np.max(np.abs(xi2)))
-        if need > problem.max_abs_xi2 * (1.0 + 1e-12):
-            raise InfeasibleError(
-                f"max_abs_xi2={problem.max_abs_xi2!r} is too small for this sequence: xi2 "
-                f"reaches {need!r}; the smallest bound that works with this switch_value is "
-                f"max_abs_xi2={need!r} (or lower switch_value)"
-            )
-    if not math.isfinite(result.duration):  # pragma: no cover - durations are finite
-        raise SolverError("state_switching: non-finite plan duration")
+    holds (exact peaks); the status goes into the plan's metadata."""
+    # The rest-to-rest profiles move monotonically, so xi2's extremes are at the switches.
+    moves = [d for i, d in steps if i == 2]
+    xi2 = float(problem.start_positions[1]) + np.cumsum([0.0, *moves])
+    verify_plan(
+        result,
+        problem,
+        "state_switching",
+        hint="rounding with extreme levels or displacements; use a switch_value nearer the "
+        "problem's size",
+        end=end,
+        peak_xi2=float(np.max(np.abs(xi2))),
+    )

@@ -18,18 +18,15 @@ import numpy as np
 from .._validation import FloatArray
 from ..errors import SolverError
 from ..segments import Phase
+from ._verify import GOAL_RTOL
 
 __all__ = [
-    "LANDING_RTOL",
     "TINY_SCALE",
     "check_input_bounds",
     "check_landing",
     "rest_to_rest_end",
 ]
 
-#: Largest end error accepted, relative to the largest magnitude the plan's arithmetic
-#: handles (positions, levels and level times displacement): rounding only.
-LANDING_RTOL = 1e-9
 #: Smallest size the relative tolerances refer to: below it the squares and powers in the
 #: figures of a phase (``D**2 / T**(2k - 1)``) leave the range of floating point.
 TINY_SCALE = 1e-150
@@ -37,8 +34,8 @@ TINY_SCALE = 1e-150
 
 def rest_to_rest_end(
     positions: Sequence[float], phases: Sequence[Phase]
-) -> tuple[tuple[float, float, float], float, float]:
-    """End positions of rest-to-rest phases from rest, their size and the largest ``abs(xi2)``.
+) -> tuple[tuple[float, float, float], float]:
+    """End positions of rest-to-rest phases from rest, and the largest ``abs(xi2)``.
 
     Parameters
     ----------
@@ -50,13 +47,10 @@ def rest_to_rest_end(
     -------
     end : (float, float, float)
         ``(xi1, xi2, xi3)`` after the phases.
-    size : float
-        The largest magnitude met (positions and ``xi2 D`` terms), for the tolerance.
     max_abs_xi2 : float
         The largest ``abs(xi2)`` at the phase boundaries (the profiles are monotone).
     """
     x1, x2, x3 = positions
-    size = max(abs(x1), abs(x3))
     top = abs(x2)
     for seg in phases:
         d = seg.displacement
@@ -65,34 +59,32 @@ def rest_to_rest_end(
             if abs(x2) > top:
                 top = abs(x2)
         else:
-            shift = x2 * d
+            x3 += x2 * d
             x1 += d
-            x3 += shift
-            big = max(abs(shift), abs(x1), abs(x3))
-            if big > size:
-                size = big
-    return (x1, x2, x3), max(size, top), top
+    return (x1, x2, x3), top
 
 
 def check_landing(
-    positions: Sequence[float], phases: Sequence[Phase], goal: Sequence[float]
-) -> float:
+    positions: Sequence[float], phases: Sequence[Phase], goal: Sequence[float], scale: float
+) -> tuple[float, float, float]:
     """Raise :class:`~chainedform.SolverError` unless the phases end at ``goal``.
 
-    ``positions`` and ``goal`` are 3 floats each. Returns the largest ``abs(xi2)``
-    along the phases.
+    ``positions`` and ``goal`` are 3 floats each; ``scale`` is the problem's
+    (:func:`._verify.problem_scale`). Returns the end error, its tolerance
+    ``GOAL_RTOL * scale`` and the largest ``abs(xi2)`` along the phases.
     """
-    (e1, e2, e3), size, top = rest_to_rest_end(positions, phases)
+    (e1, e2, e3), top = rest_to_rest_end(positions, phases)
     g1, g2, g3 = goal
-    size = max(size, abs(g1), abs(g2), abs(g3), TINY_SCALE)
     error = max(abs(e1 - g1), abs(e2 - g2), abs(e3 - g3))
-    if not error <= LANDING_RTOL * size:
+    tolerance = GOAL_RTOL * scale
+    if not error <= tolerance:
         raise SolverError(
-            f"the state-switching plan misses the goal by {error!r} (relative {error / size:.3g}): "
-            "its levels are too close for floating point; use sequence='two_level' or a "
-            "larger switch_value"
+            f"the state-switching plan misses the goal by {error!r} (tolerance {tolerance:.3g}, "
+            f"{GOAL_RTOL:g} of the problem's scale): its levels are too far from the problem's "
+            "xi2 for floating point; give a switch_value near the start's or the goal's xi2, or "
+            "use sequence='three_phase' (levels at the start's and the goal's xi2)"
         )
-    return top
+    return error, tolerance, top
 
 
 def check_input_bounds(peaks: FloatArray, bounds: tuple[float, float] | None, rtol: float) -> None:

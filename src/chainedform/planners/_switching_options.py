@@ -23,7 +23,7 @@ from dataclasses import dataclass
 from functools import cached_property, lru_cache
 from typing import Any
 
-from .._validation import nonzero_float, positive_float
+from .._validation import duration_float, magnitude_float
 from ..problem import Problem
 from ..profiles import PiecewiseProfile, Profile, get_profile
 
@@ -103,7 +103,7 @@ def _switch_value(switch_value: Any) -> float | str:
                 f"switch_value must be a real number (non-zero) or 'optimal', got {switch_value!r}"
             )
         return switch_value
-    return nonzero_float(switch_value, "switch_value")
+    return magnitude_float(switch_value, "switch_value")
 
 
 def resolve_options(
@@ -166,7 +166,7 @@ def _resolve(
         )
     prof = _profile_for(profile, order)
     if phase_duration is not None:
-        phase_duration = positive_float(phase_duration, "phase_duration")
+        phase_duration = duration_float(phase_duration, "phase_duration")
     if phase_duration is not None and total is not None:
         raise ValueError(
             "give either phase_duration (equal phases) or total_duration (the time split is "

@@ -26,9 +26,9 @@ from ._any_start import BrakeSpec, brake, brake_piece_count
 from ._level_costs import STEP_INPUTS, LevelChoice, choice_of
 from ._levels import best_levels
 from ._switching_brent import brent_minimise
-from ._switching_check import TINY_SCALE
 from ._switching_equal import equal_phase_levels
 from ._switching_options import SwitchingOptions
+from ._verify import TINY_SCALE as TINY_PROBLEM
 
 __all__ = ["BOUND_RTOL", "PlannedSegments", "RestPart", "plan_segments", "rest_part"]
 
@@ -127,10 +127,27 @@ def _phases(
 def _negligible_to_zero(
     disp: Sequence[float], p0: Sequence[float], pf: Sequence[float]
 ) -> FloatArray:
-    """The displacements as an array, those below rounding of the problem's size zeroed."""
-    size = max(max(map(abs, p0)), max(map(abs, pf)), max(map(abs, disp)), TINY_SCALE)
-    small = NEGLIGIBLE * size
-    return np.array([0.0 if abs(d) <= small else d for d in disp])
+    """The displacements as an array, those below rounding of their own channel zeroed.
+
+    A ``u2`` slot is compared with the sizes of ``xi2`` (start, goal and both levels); a
+    ``u1`` slot with those of ``xi1`` and, through its level, of ``xi3``: a ``u1`` move too
+    small for ``xi1`` may still carry ``xi3`` at a large level, and a small ``xi2`` move
+    matters however large the ``u1`` moves are.
+    """
+    tiny = TINY_PROBLEM  # no absolute floor: a problem at any scale keeps its phases
+    d0, d1, d2, d3, _ = disp
+    s1, s2 = p0[1] + d0, p0[1] + d0 + d2  # the levels of the two u1 slots
+    size2 = max(abs(p0[1]), abs(pf[1]), abs(s1), abs(s2), tiny)
+    size1 = max(abs(p0[0]), abs(pf[0]), abs(d1), abs(d3), tiny)
+    size3 = max(abs(p0[2]), abs(pf[2]), abs(s1 * d1), abs(s2 * d3), tiny)
+    out = []
+    for moving, d, level in zip(STEP_INPUTS, disp, (0.0, s1, 0.0, s2, 0.0), strict=True):
+        if moving == 2:
+            small = abs(d) <= NEGLIGIBLE * size2
+        else:
+            small = abs(d) <= NEGLIGIBLE * size1 and abs(d * level) <= NEGLIGIBLE * size3
+        out.append(0.0 if small else d)
+    return np.array(out)
 
 
 def _too_short(total: float, t_min: float) -> InfeasibleError:

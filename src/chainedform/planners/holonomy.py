@@ -33,7 +33,7 @@ from typing import Any, cast
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._validation import finite_float, positive_float
+from .._validation import duration_float, magnitude_float
 from ..harmonic import HarmonicSegment
 from ..plans import Plan
 from ..problem import Problem
@@ -41,6 +41,7 @@ from ..profiles import Profile, get_profile
 from ..segments import Phase, Segment
 from ._capabilities import PAPER_MODEL, Capabilities
 from ._registry import plan, register_planner
+from ._verify import verify_plan
 
 __all__ = ["holonomy", "pair_amplitudes"]
 
@@ -118,11 +119,11 @@ def solve_holonomy(
         For malformed states, non-positive durations or ``xi2_amplitude = 0``.
     """
     p0, pf = problem.start_positions, problem.goal_positions
-    t_phase = positive_float(phase_duration, "phase_duration")
-    t_pair = positive_float(pair_duration, "pair_duration")
+    t_phase = duration_float(phase_duration, "phase_duration")
+    t_pair = duration_float(pair_duration, "pair_duration")
     a2_opt = None
     if xi2_amplitude is not None:
-        a2_opt = finite_float(xi2_amplitude, "xi2_amplitude")
+        a2_opt = magnitude_float(xi2_amplitude, "xi2_amplitude", nonzero=False)
         if a2_opt == 0.0:
             raise ValueError(
                 "xi2_amplitude must be non-zero (a1 = -D3 / (2 pi^2 a2)); "
@@ -154,7 +155,14 @@ def solve_holonomy(
         "a2": a2,
         "xi3_displacement": d3,
     }
-    return Plan(np.array([x1, x2, x3, 0.0, 0.0, 0.0]), tuple(segments), meta=meta)
+    result = Plan(np.array([x1, x2, x3, 0.0, 0.0, 0.0]), tuple(segments), meta=meta)
+    return verify_plan(
+        result,
+        problem,
+        "holonomy",
+        hint="the cosine pairs cancel poorly at this scale; give xi2_amplitude near the "
+        "problem's xi2, or use method='state_switching'",
+    )
 
 
 register_planner(

@@ -18,8 +18,7 @@ from typing import Any, cast
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._validation import finite_float, positive_float
-from ..errors import SolverError
+from .._validation import duration_float, finite_float
 from ..fourier import FourierSegment
 from ..model import ChainedForm
 from ..plans import Plan
@@ -27,6 +26,7 @@ from ..problem import Problem
 from ._capabilities import Capabilities, ModelSet
 from ._murray_sastry_math import stage_amplitudes
 from ._registry import plan, register_planner
+from ._verify import verify_plan
 
 __all__ = ["CONVENTIONS", "murray_sastry", "solve_murray_sastry"]
 
@@ -79,7 +79,7 @@ def solve_murray_sastry(
     SolverError
         If rounding keeps the exact end state from the goal (extreme amplitudes).
     """
-    period = positive_float(stage_duration, "stage_duration")
+    period = duration_float(stage_duration, "stage_duration")
     if convention not in CONVENTIONS:
         raise ValueError(
             f"unknown convention {convention!r}; choose one of {', '.join(CONVENTIONS)}"
@@ -111,13 +111,12 @@ def solve_murray_sastry(
     if convention == "fixed_u1":
         meta["u1_amplitude"] = amplitude
     result = Plan._trusted(start, tuple(segments), meta, model)
-    miss = float(np.max(np.abs(result.final_state - goal)))
-    if miss > GOAL_RTOL * max(1.0, problem.scale):
-        raise SolverError(
-            f"murray_sastry: the exact end state misses the goal by {miss:.3g} (rounding in "
-            "extreme amplitudes); use convention='balanced' or a longer stage_duration"
-        )
-    return result
+    return verify_plan(
+        result,
+        problem,
+        "murray_sastry",
+        hint="rounding in extreme amplitudes; use convention='balanced' or a longer stage_duration",
+    )
 
 
 register_planner(

@@ -43,6 +43,7 @@ from ._capabilities import ANY_MODEL, Capabilities
 from ._ocp_transcription import import_casadi, solve_nlp
 from ._registry import plan as _plan
 from ._registry import register_planner
+from ._verify import verify_plan
 
 __all__ = ["DEFAULT_IPOPT_OPTIONS", "OBJECTIVES", "ocp"]
 
@@ -158,7 +159,9 @@ def solve(
         "warm_start": warm_start is not None,
     }
     if problem.is_trivial:
-        return Plan._trusted(np.array(z0, dtype=np.float64), (), meta, model)
+        return verify_plan(
+            Plan._trusted(np.array(z0, dtype=np.float64), (), meta, model), problem, "ocp", hint=""
+        )
 
     if warm_start is not None:
         guess_x, guess_u = _guess_from_plan(warm_start, model, n, T)
@@ -218,7 +221,13 @@ def solve(
             f"IPOPT reported {sol.status} but the plan misses the goal by {miss:.3e} "
             f"> goal_tolerance={goal_tol:g}; tighten solver_options 'tol'/'constr_viol_tol'"
         )
-    return result
+    return verify_plan(
+        result,
+        problem,
+        "ocp",
+        hint="tighten solver_options 'tol'/'constr_viol_tol' or rescale the problem",
+        solver={"name": "ipopt", "status": sol.status, "iterations": sol.iterations},
+    )
 
 
 def ocp(

@@ -32,6 +32,7 @@ allowed) by braking first with exact segments.
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any, cast
 
 import numpy as np
@@ -55,6 +56,7 @@ from ._switching_options import (
     resolve_options,
 )
 from ._two_level import BOUND_RTOL, PlannedSegments, plan_segments
+from ._verify import GOAL_RTOL, TINY_SCALE, problem_scale, status
 
 __all__ = [
     "STATE_SWITCHING_CAPABILITIES",
@@ -220,10 +222,12 @@ def solve_state_switching(
     z0 = problem.start  # read-only, so the plan may share it
     start = z0.tolist()
     goal = problem.goal.tolist()
-    meta = _meta(opts, goal)
+    scale = max(max(map(abs, start)), max(map(abs, goal)), TINY_SCALE)
     if start == goal:
         _check_xi2(opts, abs(start[1]))
-        return Plan._trusted(z0, (), meta, model)
+        empty = Plan._trusted(z0, (), _meta(opts, goal), model)
+        empty._record_status(status(0.0, GOAL_RTOL * scale))
+        return empty
     if opts.sequence == "paper" and not problem.start_at_rest:
         raise NotAtRestError(
             f"start must be at rest (velocities zero) for the paper's sequence, got derivatives "
@@ -231,14 +235,50 @@ def solve_state_switching(
             "equilibria, sequence='two_level' (or 'four_phase', 'three_phase') plans from "
             "moving states"
         )
+    try:
+        return _planned(problem, opts, goal, scale)
+    except SolverError as exc:
+        # Rounding kept the plan off the goal: the members of the family whose levels are the
+        # start's and the goal's xi2 avoid the cancellation (a level far from them is lost).
+        for other in _better_conditioned(opts, start[1], goal[1], switch_value):
+            try:
+                result = _planned(problem, other, goal, scale)
+            except (SolverError, InfeasibleError):
+                continue
+            assert result.meta is not None
+            result.meta["fallback"] = {"from": opts.meta(), "reason": str(exc)}
+            return result
+        raise
+
+
+def _planned(problem: Problem, opts: SwitchingOptions, goal: list[float], scale: float) -> Plan:
+    """Plan with ``opts``, checked: the exact end is the goal and every bound holds."""
+    z0 = problem.start
     planned = plan_segments(opts, z0, goal[:3], moving=not problem.start_at_rest)
+    meta = _meta(opts, goal)
     if not opts.is_paper_default:
         meta["levels"] = [planned.levels.s1, planned.levels.s2]
         if opts.sequence == "paper":
             meta["switch_value"] = planned.levels.s1
-    result = Plan._trusted(z0, planned.segments, meta, model)
-    _check(result, planned, opts, goal[:3])
+    result = Plan._trusted(z0, planned.segments, meta, problem.model)
+    result._record_status(_check(result, planned, opts, goal[:3], scale))
     return result
+
+
+def _better_conditioned(
+    opts: SwitchingOptions, x2: float, g2: float, switch_value: Any
+) -> list[SwitchingOptions]:
+    """Members of the family to try when ``opts`` misses the goal by rounding."""
+    if opts.sequence == "paper":
+        if switch_value is not None:  # the caller chose the level: keep it, report the miss
+            return []
+        return [replace(opts, switch_value=c) for c in dict.fromkeys((x2, g2)) if c != 0.0]
+    out = []
+    if x2 != g2 and opts.sequence != "three_phase":
+        out.append(replace(opts, sequence="three_phase"))
+    if opts.sequence == "two_level":
+        out.append(replace(opts, sequence="four_phase"))
+    return out
 
 
 def _meta(opts: SwitchingOptions, goal: list[float]) -> dict[str, Any]:
@@ -267,18 +307,33 @@ def _check_xi2(opts: SwitchingOptions, largest: float) -> None:
 
 
 def _check(
-    result: Plan, planned: PlannedSegments, opts: SwitchingOptions, goal: list[float]
-) -> None:
-    """The plan reaches the goal and keeps every bound (rounding slack only), or raises."""
-    top = check_landing(planned.rest_start, planned.rest_phases, goal)
+    result: Plan,
+    planned: PlannedSegments,
+    opts: SwitchingOptions,
+    goal: list[float],
+    scale: float,
+) -> dict[str, Any]:
+    """The plan reaches the goal and keeps every bound (rounding slack only), or raises.
+
+    Returns the plan's status (:func:`._verify.status`).
+    """
+    error, tolerance, top = check_landing(planned.rest_start, planned.rest_phases, goal, scale)
+    margins: dict[str, Any] = {}
     if opts.max_abs_xi2 is not None:
         top = max(
             [top, abs(float(result.start[1]))] + [abs(float(z[1])) for z in planned.brake_states]
         )
         if top > opts.max_abs_xi2 * (1.0 + BOUND_RTOL):  # pragma: no cover - levels are in the box
             raise SolverError(f"internal error: |xi2| reaches {top!r} > {opts.max_abs_xi2!r}")
+        margins["max_abs_xi2"] = opts.max_abs_xi2 - top
     if opts.max_input is not None:
-        check_input_bounds(result.peak_inputs(), opts.max_input, BOUND_RTOL)
+        peaks = result.peak_inputs()
+        check_input_bounds(peaks, opts.max_input, BOUND_RTOL)
+        margins["max_input"] = [
+            opts.max_input[0] - float(peaks[0]),
+            opts.max_input[1] - float(peaks[1]),
+        ]
+    return status(error, tolerance, margins)
 
 
 def _solve_long_chain(problem: Problem, **options: Any) -> Plan:
@@ -296,8 +351,14 @@ def _solve_long_chain(problem: Problem, **options: Any) -> Plan:
         )
     if problem.is_trivial:
         meta = {"method": "state_switching", "goal": problem.goal.tolist()}
-        return Plan._trusted(np.array(problem.start), (), meta, problem.model)
+        empty = Plan._trusted(np.array(problem.start), (), meta, problem.model)
+        empty._record_status(status(0.0, GOAL_RTOL * problem_scale(problem)))
+        return empty
     return plan_long_chain(problem, **options)
+
+
+#: Problems checked at once by the batch landing check.
+_LANDING_CHUNK = 1 << 13
 
 
 def _batch(
@@ -348,8 +409,63 @@ def _batch(
             "larger switch_value"
         )
     return BatchPlan._trusted(
-        p0, STEP_INPUTS, (opts.profile,) * 5, disp, np.full(5, dur), meta, problem.model
+        p0,
+        STEP_INPUTS,
+        (opts.profile,) * 5,
+        disp,
+        np.full(5, dur),
+        meta,
+        problem.model,
+        _batch_landing(p0, pf, disp),
     )
+
+
+def _batch_landing(p0: np.ndarray, pf: np.ndarray, disp: np.ndarray) -> dict[str, Any]:
+    """The exact end positions of the five steps of every problem (the displacement algebra
+    of :func:`._switching_check.rest_to_rest_end`) against the goals: the batch's status
+    (largest end error and relative error over the batch), or ``SolverError`` naming the
+    problems that miss."""
+    worst_error, worst_relative = 0.0, 0.0
+    missed: list[int] = []
+    # In chunks that stay in the allocator's cache: fresh large temporaries cost more in
+    # page faults than the arithmetic.
+    for lo in range(0, len(disp), _LANDING_CHUNK):
+        a, b, d = (
+            p0[lo : lo + _LANDING_CHUNK],
+            pf[lo : lo + _LANDING_CHUNK],
+            disp[lo : lo + _LANDING_CHUNK],
+        )
+        level1 = a[:, 1] + d[:, 0]
+        level2 = level1 + d[:, 2]
+        error = np.abs(a[:, 0] + d[:, 1] + d[:, 3] - b[:, 0])
+        np.maximum(error, np.abs(level2 + d[:, 4] - b[:, 1]), out=error)
+        np.maximum(
+            error, np.abs(a[:, 2] + level1 * d[:, 1] + level2 * d[:, 3] - b[:, 2]), out=error
+        )
+        scale = np.full(len(error), TINY_SCALE)
+        for positions in (a, b):  # column by column: a max over rows of 3 is slow in numpy
+            for j in range(3):
+                np.maximum(scale, np.abs(positions[:, j]), out=scale)
+        relative = error / scale
+        bad = np.flatnonzero(~(relative <= GOAL_RTOL))
+        if bad.size:
+            missed.extend((bad + lo).tolist())
+        worst_error = max(worst_error, float(error.max(initial=0.0)))
+        worst_relative = max(worst_relative, float(relative.max(initial=0.0)))
+    if missed:
+        raise SolverError(
+            f"the state-switching plans of {len(missed)} problem(s) miss their goals by rounding "
+            f"(problems {missed[:10]}{'...' if len(missed) > 10 else ''}): their level is too far "
+            "from their xi2; plan them one at a time (plan(start[i], goal[i]) picks a "
+            "better-conditioned level)"
+        )
+    return {
+        "verified": True,
+        "end_error": worst_error,
+        "relative_error": worst_relative,
+        "tolerance": f"{GOAL_RTOL:g} of each problem's scale",
+        "margins": {},
+    }
 
 
 def state_switching_batch(
