@@ -24,6 +24,7 @@ __all__ = [
     "TINY_SCALE",
     "check_input_bounds",
     "check_landing",
+    "level_conditioning",
     "rest_to_rest_end",
 ]
 
@@ -65,26 +66,44 @@ def rest_to_rest_end(
 
 
 def check_landing(
-    positions: Sequence[float], phases: Sequence[Phase], goal: Sequence[float], scale: float
+    positions: Sequence[float],
+    phases: Sequence[Phase],
+    goal: Sequence[float],
+    scales: tuple[float, float, float],
 ) -> tuple[float, float, float]:
     """Raise :class:`~chainedform.SolverError` unless the phases end at ``goal``.
 
-    ``positions`` and ``goal`` are 3 floats each; ``scale`` is the problem's
-    (:func:`._verify.problem_scale`). Returns the end error, its tolerance
-    ``GOAL_RTOL * scale`` and the largest ``abs(xi2)`` along the phases.
+    ``positions`` and ``goal`` are 3 floats each; ``scales`` are the problem's scales of
+    ``xi1..xi3`` (:func:`._verify.problem_scale`, the same for all three). Returns the end
+    error, the relative
+    error and the largest ``abs(xi2)`` along the phases.
     """
     (e1, e2, e3), top = rest_to_rest_end(positions, phases)
     g1, g2, g3 = goal
-    error = max(abs(e1 - g1), abs(e2 - g2), abs(e3 - g3))
-    tolerance = GOAL_RTOL * scale
-    if not error <= tolerance:
+    a1, a2, a3 = abs(e1 - g1), abs(e2 - g2), abs(e3 - g3)
+    relative = max(a1 / scales[0], a2 / scales[1], a3 / scales[2])
+    if not relative <= GOAL_RTOL:
         raise SolverError(
-            f"the state-switching plan misses the goal by {error!r} (tolerance {tolerance:.3g}, "
-            f"{GOAL_RTOL:g} of the problem's scale): its levels are too far from the problem's "
-            "xi2 for floating point; give a switch_value near the start's or the goal's xi2, or "
-            "use sequence='three_phase' (levels at the start's and the goal's xi2)"
+            f"the state-switching plan misses the goal by {max(a1, a2, a3)!r} (relative "
+            f"{relative:.3g} > {GOAL_RTOL:g} of the problem's scale): its levels are too far "
+            "from the problem's xi2 for floating point; give a switch_value near the start's "
+            "or the goal's xi2, or use sequence='three_phase' (levels at the start's and the "
+            "goal's xi2)"
         )
-    return error, tolerance, top
+    return max(a1, a2, a3), relative, top
+
+
+def level_conditioning(phases: Sequence[object], x2: float, g2: float, scale3: float) -> float:
+    """How much the evaluated flow may lose to rounding, relative to ``xi3``'s scale.
+
+    A level reached from ``xi2`` of magnitude ``L = max(abs(xi2_0), abs(xi2_f))`` carries a
+    rounding of about ``eps L``, which a ``u1`` phase of displacement ``D`` carries into
+    ``xi3`` as ``eps L abs(D)``: large when the level is far below the problem's ``xi2``.
+    """
+    moved = sum(
+        abs(seg.displacement) for seg in phases if isinstance(seg, Phase) and seg.input == 1
+    )
+    return 2.0**-52 * max(abs(x2), abs(g2)) * moved / scale3
 
 
 def check_input_bounds(peaks: FloatArray, bounds: tuple[float, float] | None, rtol: float) -> None:

@@ -139,7 +139,7 @@ def _negligible_to_zero(
     s1, s2 = p0[1] + d0, p0[1] + d0 + d2  # the levels of the two u1 slots
     size2 = max(abs(p0[1]), abs(pf[1]), abs(s1), abs(s2), tiny)
     size1 = max(abs(p0[0]), abs(pf[0]), abs(d1), abs(d3), tiny)
-    size3 = max(abs(p0[2]), abs(pf[2]), abs(s1 * d1), abs(s2 * d3), tiny)
+    size3 = max(abs(p0[2]), abs(pf[2]), tiny)
     out = []
     for moving, d, level in zip(STEP_INPUTS, disp, (0.0, s1, 0.0, s2, 0.0), strict=True):
         if moving == 2:

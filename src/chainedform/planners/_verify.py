@@ -1,7 +1,7 @@
 """Private: the check every planner makes before it returns a plan, and the status it records.
 
 A plan is returned only when its exact end state is the goal to ``GOAL_RTOL`` of the
-problem's own scale (the largest magnitude of its start and goal, with no absolute
+problem's own scale (:func:`problem_scale`, with no absolute
 floor), and every bound the caller gave holds by exact peak computation. The result
 is recorded as ``plan.status`` (see :data:`STATUS_KEYS`), which
 :func:`chainedform.plan` requires of every planner.
@@ -10,13 +10,16 @@ is recorded as ``plan.status`` (see :data:`STATUS_KEYS`), which
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
 
 from .. import _quasipoly as qp
 from .._flow import chain_coefficients
+from .._validation import FloatArray
 from ..errors import InfeasibleError, SolverError
+from ..model import ChainedForm
 from ..plans import Plan
 from ..problem import Problem
 
@@ -25,7 +28,9 @@ __all__ = [
     "GOAL_RTOL",
     "STATUS_KEYS",
     "TINY_SCALE",
+    "chain_weights",
     "problem_scale",
+    "relative_error",
     "status",
     "verify_plan",
     "xi2_peak",
@@ -35,27 +40,55 @@ __all__ = [
 GOAL_RTOL = 1e-9
 #: Relative slack on the bounds (rounding only).
 BOUND_RTOL = 1e-9
-#: Scale of a problem whose start and goal are all zero (only its empty plan exists).
-TINY_SCALE = 1e-300
+#: Smallest problem scale (squares and powers of smaller scales leave floating point).
+TINY_SCALE = 1e-150
 #: Keys of ``plan.status``: ``verified`` (bool), ``end_error`` (largest absolute
-#: difference of the exact end state and the goal), ``tolerance`` (the largest accepted),
+#: difference of the exact end state and the goal), ``relative_error`` (the same,
+#: relative to the problem's scale, see :func:`problem_scale`), ``tolerance`` (the
+#: largest relative error accepted),
 #: ``margins`` (bound minus exact peak, per bound given: ``max_input`` as ``[m1, m2]``,
-#: ``max_abs_xi2``), and ``solver`` where a numerical solver ran (its own status).
-STATUS_KEYS = ("verified", "end_error", "tolerance", "margins", "solver")
+#: ``max_abs_xi2``), and ``solver`` where a numerical solver ran (its own report).
+STATUS_KEYS = ("verified", "end_error", "relative_error", "tolerance", "margins", "solver")
+
+
+@lru_cache(maxsize=64)
+def chain_weights(model: ChainedForm) -> FloatArray:
+    """Dilation weight of every state: ``xi1``, ``xi2`` weigh 1, ``xi_j`` weighs ``j - 1``.
+
+    ``xi1 -> lam xi1``, ``xi2 -> lam xi2``, ``xi_j -> lam**(j - 1) xi_j`` (every
+    derivative alike) maps solutions of the chained form to solutions.
+    """
+    n = model.length
+    weights = np.array([1.0, 1.0, *range(2, n)])
+    out = np.tile(weights, model.order)
+    out.flags.writeable = False
+    return out
 
 
 def problem_scale(problem: Problem) -> float:
-    """The largest magnitude of the start and goal states (``TINY_SCALE`` if all are 0)."""
-    if not problem.is_batch:
-        return max(
-            max(map(abs, problem.start.tolist())), max(map(abs, problem.goal.tolist())), TINY_SCALE
-        )
-    return float(max(np.abs(problem.start).max(), np.abs(problem.goal).max(), TINY_SCALE))
+    """The problem's scale: the largest of ``abs(z_i)`` and ``abs(z_j)**(1 / w_j)`` over the
+    start's and the goal's components (``w_j`` from :func:`chain_weights`), at least
+    ``TINY_SCALE``.
+
+    The roots count because moving ``xi3`` by ``d`` needs excursions of ``sqrt(d)`` in
+    ``xi1`` and ``xi2`` whatever the plan (``xi_j`` weighs ``j - 1`` in the chain's
+    dilation), so their rounding is measured against that.
+    """
+    w = chain_weights(problem.model)
+    size = np.maximum(np.abs(problem.start), np.abs(problem.goal))
+    if size.ndim == 2:
+        size = size.max(axis=0)
+    return float(max(np.max(size), np.max(size ** (1.0 / w)), TINY_SCALE))
+
+
+def relative_error(end: np.ndarray, goal: np.ndarray, scale: float) -> float:
+    """``max_i abs(end_i - goal_i) / scale``."""
+    return float(np.max(np.abs(end - goal))) / scale
 
 
 def status(
     end_error: float,
-    tolerance: float,
+    relative: float,
     margins: dict[str, Any] | None = None,
     solver: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
@@ -63,7 +96,8 @@ def status(
     out: dict[str, Any] = {
         "verified": True,
         "end_error": end_error,
-        "tolerance": tolerance,
+        "relative_error": relative,
+        "tolerance": GOAL_RTOL,
         "margins": margins or {},
     }
     if solver is not None:
@@ -120,12 +154,12 @@ def verify_plan(
         If the plan's inputs or duration leave the floating-point range.
     """
     z_end = plan.final_state if end is None else end
-    tolerance = GOAL_RTOL * problem_scale(problem)
     error = float(np.max(np.abs(z_end - problem.goal)))
-    if not error <= tolerance:
+    relative = relative_error(z_end, problem.goal, problem_scale(problem))
+    if not relative <= GOAL_RTOL:
         raise SolverError(
-            f"{method}: the exact end state misses the goal by {error!r} (tolerance "
-            f"{tolerance:.3g}, {GOAL_RTOL:g} of the problem's scale); {hint}"
+            f"{method}: the exact end state misses the goal by {error!r} (relative "
+            f"{relative:.3g} > {GOAL_RTOL:g} of the problem's scale); {hint}"
         )
     if not math.isfinite(plan.duration):
         raise ValueError(f"{method}: the plan's duration overflows; {hint}")
@@ -148,5 +182,5 @@ def verify_plan(
                 f"the smallest bound this plan keeps is max_abs_xi2={top!r}"
             )
         margins["max_abs_xi2"] = problem.max_abs_xi2 - top
-    plan._record_status(status(error, tolerance, margins, solver))
+    plan._record_status(status(error, relative, margins, solver))
     return plan

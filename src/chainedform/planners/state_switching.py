@@ -32,6 +32,7 @@ allowed) by braking first with exact segments.
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 from typing import Any, cast
 
@@ -48,7 +49,7 @@ from ._capabilities import Capabilities, ModelSet
 from ._level_costs import STEP_INPUTS, slot_displacements
 from ._long_chains import LONG_CHAINS, plan_long_chain
 from ._registry import methods_supporting, plan, register_planner
-from ._switching_check import check_input_bounds, check_landing
+from ._switching_check import check_input_bounds, check_landing, level_conditioning
 from ._switching_options import (
     SWITCHING_OBJECTIVES,
     SWITCHING_SEQUENCES,
@@ -56,7 +57,7 @@ from ._switching_options import (
     resolve_options,
 )
 from ._two_level import BOUND_RTOL, PlannedSegments, plan_segments
-from ._verify import GOAL_RTOL, TINY_SCALE, problem_scale, status
+from ._verify import GOAL_RTOL, TINY_SCALE, status
 
 __all__ = [
     "STATE_SWITCHING_CAPABILITIES",
@@ -222,12 +223,12 @@ def solve_state_switching(
     z0 = problem.start  # read-only, so the plan may share it
     start = z0.tolist()
     goal = problem.goal.tolist()
-    scale = max(max(map(abs, start)), max(map(abs, goal)), TINY_SCALE)
     if start == goal:
         _check_xi2(opts, abs(start[1]))
         empty = Plan._trusted(z0, (), _meta(opts, goal), model)
-        empty._record_status(status(0.0, GOAL_RTOL * scale))
+        empty._record_status(status(0.0, 0.0))
         return empty
+    scale = _position_scales(start, goal, model.length)
     if opts.sequence == "paper" and not problem.start_at_rest:
         raise NotAtRestError(
             f"start must be at rest (velocities zero) for the paper's sequence, got derivatives "
@@ -236,22 +237,56 @@ def solve_state_switching(
             "moving states"
         )
     try:
-        return _planned(problem, opts, goal, scale)
+        first: Plan | None = _planned(problem, opts, goal, scale)
+        reason = ""
     except SolverError as exc:
-        # Rounding kept the plan off the goal: the members of the family whose levels are the
-        # start's and the goal's xi2 avoid the cancellation (a level far from them is lost).
-        for other in _better_conditioned(opts, start[1], goal[1], switch_value):
-            try:
-                result = _planned(problem, other, goal, scale)
-            except (SolverError, InfeasibleError):
-                continue
-            assert result.meta is not None
-            result.meta["fallback"] = {"from": opts.meta(), "reason": str(exc)}
-            return result
-        raise
+        first, reason = None, str(exc)
+    x2, g2 = start[1], goal[1]
+    if first is not None:
+        cond = level_conditioning(first.segments, x2, g2, scale[2])
+        if not cond > ACCURATE_RTOL:
+            return first
+        reason = (
+            f"the levels are far below the problem's xi2: rounding may cost {cond:.3g} of "
+            f"xi3's scale, more than {ACCURATE_RTOL:g}"
+        )
+    # The members of the family whose levels are the start's and the goal's xi2 avoid the
+    # cancellation (a level far from the problem's xi2 is lost to rounding): the most
+    # accurate plan is returned.
+    best = first
+    best_cond = math.inf if first is None else level_conditioning(first.segments, x2, g2, scale[2])
+    for other in _better_conditioned(opts, x2, g2, scale[2], switch_value):
+        try:
+            candidate = _planned(problem, other, goal, scale)
+        except (SolverError, InfeasibleError):
+            continue
+        cond = level_conditioning(candidate.segments, x2, g2, scale[2])
+        if cond < best_cond:
+            assert candidate.meta is not None
+            candidate.meta["fallback"] = {"from": opts.meta(), "reason": reason}
+            best, best_cond = candidate, cond
+    if best is None:
+        raise SolverError(reason)
+    return best
 
 
-def _planned(problem: Problem, opts: SwitchingOptions, goal: list[float], scale: float) -> Plan:
+def _position_scales(start: list[float], goal: list[float], n: int) -> tuple[float, float, float]:
+    """:func:`._verify.problem_scale` of a length-3 problem from its Python floats (the hot
+    path), once for each of ``xi1..xi3``."""
+    big = TINY_SCALE
+    for values in (start, goal):
+        for i, v in enumerate(values):
+            a = abs(v)
+            if i % n == 2 and a < 1.0:
+                a = math.sqrt(a)  # xi3 weighs 2 in the chain's dilation
+            if a > big:
+                big = a
+    return big, big, big
+
+
+def _planned(
+    problem: Problem, opts: SwitchingOptions, goal: list[float], scale: tuple[float, float, float]
+) -> Plan:
     """Plan with ``opts``, checked: the exact end is the goal and every bound holds."""
     z0 = problem.start
     planned = plan_segments(opts, z0, goal[:3], moving=not problem.start_at_rest)
@@ -266,14 +301,16 @@ def _planned(problem: Problem, opts: SwitchingOptions, goal: list[float], scale:
 
 
 def _better_conditioned(
-    opts: SwitchingOptions, x2: float, g2: float, switch_value: Any
+    opts: SwitchingOptions, x2: float, g2: float, rho: float, switch_value: Any
 ) -> list[SwitchingOptions]:
-    """Members of the family to try when ``opts`` misses the goal by rounding."""
+    """Members of the family to try when ``opts`` misses the goal by rounding: levels at the
+    start's and the goal's ``xi2``, or at the problem's scale ``rho``."""
     if opts.sequence == "paper":
         if switch_value is not None:  # the caller chose the level: keep it, report the miss
             return []
-        return [replace(opts, switch_value=c) for c in dict.fromkeys((x2, g2)) if c != 0.0]
-    out = []
+        levels = dict.fromkeys((x2, g2, rho))
+        return [replace(opts, switch_value=c) for c in levels if c != 0.0]
+    out: list[SwitchingOptions] = []
     if x2 != g2 and opts.sequence != "three_phase":
         out.append(replace(opts, sequence="three_phase"))
     if opts.sequence == "two_level":
@@ -311,13 +348,13 @@ def _check(
     planned: PlannedSegments,
     opts: SwitchingOptions,
     goal: list[float],
-    scale: float,
+    scale: tuple[float, float, float],
 ) -> dict[str, Any]:
     """The plan reaches the goal and keeps every bound (rounding slack only), or raises.
 
     Returns the plan's status (:func:`._verify.status`).
     """
-    error, tolerance, top = check_landing(planned.rest_start, planned.rest_phases, goal, scale)
+    error, relative, top = check_landing(planned.rest_start, planned.rest_phases, goal, scale)
     margins: dict[str, Any] = {}
     if opts.max_abs_xi2 is not None:
         top = max(
@@ -333,7 +370,7 @@ def _check(
             opts.max_input[0] - float(peaks[0]),
             opts.max_input[1] - float(peaks[1]),
         ]
-    return status(error, tolerance, margins)
+    return status(error, relative, margins)
 
 
 def _solve_long_chain(problem: Problem, **options: Any) -> Plan:
@@ -352,11 +389,15 @@ def _solve_long_chain(problem: Problem, **options: Any) -> Plan:
     if problem.is_trivial:
         meta = {"method": "state_switching", "goal": problem.goal.tolist()}
         empty = Plan._trusted(np.array(problem.start), (), meta, problem.model)
-        empty._record_status(status(0.0, GOAL_RTOL * problem_scale(problem)))
+        empty._record_status(status(0.0, 0.0))
         return empty
     return plan_long_chain(problem, **options)
 
 
+#: A plan whose end error (from the exact algebra of its phases, in floating point) exceeds
+#: this fraction of the problem's scale is compared with the better-conditioned members of
+#: the family, so that a problem and the same problem scaled keep their relative accuracy.
+ACCURATE_RTOL = 1e-12
 #: Problems checked at once by the batch landing check.
 _LANDING_CHUNK = 1 << 13
 
@@ -437,15 +478,17 @@ def _batch_landing(p0: np.ndarray, pf: np.ndarray, disp: np.ndarray) -> dict[str
         )
         level1 = a[:, 1] + d[:, 0]
         level2 = level1 + d[:, 2]
-        error = np.abs(a[:, 0] + d[:, 1] + d[:, 3] - b[:, 0])
-        np.maximum(error, np.abs(level2 + d[:, 4] - b[:, 1]), out=error)
-        np.maximum(
-            error, np.abs(a[:, 2] + level1 * d[:, 1] + level2 * d[:, 3] - b[:, 2]), out=error
-        )
-        scale = np.full(len(error), TINY_SCALE)
-        for positions in (a, b):  # column by column: a max over rows of 3 is slow in numpy
+        miss3 = np.abs(a[:, 2] + level1 * d[:, 1] + level2 * d[:, 3] - b[:, 2])
+        # The scale of ._verify.problem_scale, column by column (a max over rows of 3 is
+        # slow in numpy): the largest magnitude, or the root of xi3's where it is larger.
+        scale = np.full(len(d), TINY_SCALE)
+        for positions in (a, b):
             for j in range(3):
                 np.maximum(scale, np.abs(positions[:, j]), out=scale)
+            np.maximum(scale, np.sqrt(np.abs(positions[:, 2])), out=scale)
+        miss1 = np.abs(a[:, 0] + d[:, 1] + d[:, 3] - b[:, 0])
+        miss2 = np.abs(level2 + d[:, 4] - b[:, 1])
+        error = np.maximum(np.maximum(miss1, miss2), miss3)
         relative = error / scale
         bad = np.flatnonzero(~(relative <= GOAL_RTOL))
         if bad.size:
@@ -459,13 +502,7 @@ def _batch_landing(p0: np.ndarray, pf: np.ndarray, disp: np.ndarray) -> dict[str
             "from their xi2; plan them one at a time (plan(start[i], goal[i]) picks a "
             "better-conditioned level)"
         )
-    return {
-        "verified": True,
-        "end_error": worst_error,
-        "relative_error": worst_relative,
-        "tolerance": f"{GOAL_RTOL:g} of each problem's scale",
-        "margins": {},
-    }
+    return status(worst_error, worst_relative)
 
 
 def state_switching_batch(
