@@ -152,7 +152,8 @@ def test_quasipolynomial_peak_of_a_trigonometric_sum_is_exact() -> None:
 @pytest.mark.parametrize("model", [cf.ChainedForm(1, 4), cf.ChainedForm(3, 3)], ids=str)
 def test_plan_files_record_the_model_and_round_trip(model: cf.ChainedForm, tmp_path) -> None:  # type: ignore[no-untyped-def]
     seg = cf.Phase(2, 0.0, 1.0, 0.3, cf.MinimumEnergy(), order=model.order)
-    plan = cf.Plan(np.arange(model.n_states) * 0.1, (seg,), model=model, meta={"goal": [0.0]})
+    goal = {"goal": [0.0] * model.n_states}
+    plan = cf.Plan(np.arange(model.n_states) * 0.1, (seg,), model=model, meta=goal)
     path = cf.save_plan(plan, tmp_path / "p.json")
     data = json.loads(path.read_text())
     assert data["model"] == {"order": model.order, "length": model.length}

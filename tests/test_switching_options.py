@@ -149,8 +149,8 @@ def test_cli_optimal_switch_value_and_objective(capsys) -> None:  # type: ignore
 @pytest.mark.parametrize(
     ("extra", "match"),
     [
-        (["--objective", "time"], "needs max_input"),
-        (["--max-input", "1,1", "--total-duration", "1"], "give total_duration >="),
+        (["--objective", "time"], "needs --max-input"),
+        (["--max-input", "1,1", "--total-duration", "1"], "give --total-duration >="),
         (["--start", "0,0,0,1,0,0"], "sequence='two_level'"),
         (["--max-input", "1,2,3"], "expected 1 or 2 numbers"),
         (["--switch-value", "2", "--optimal-switch-value"], "not both"),

@@ -7,7 +7,7 @@ Plan file schema (``version`` 1)::
      "start": [z1, ..., z_{n k}],
      "phases": [{"kind": "rest_to_rest", "input": 1 or 2, "start": t0,
                  "duration": T, "displacement": D, "profile": "sinusoid"}, ...],
-     "meta": {...}}
+     "meta": {...}, "status": {...}}
 
 ``model`` is absent for the paper's system (order 2, length 3), and a file
 without it is read as that system. ``kind`` defaults to ``"rest_to_rest"``
@@ -21,14 +21,15 @@ Reading is strict: every malformed file raises
 (``phases[2].input must be 1 or 2, got 1.7``). Numbers must be JSON numbers
 (no booleans, no numeric strings; integers such as ``version``, ``input`` and the
 model's ``order``/``length`` written as integers, not ``1.0``), finite and within the
-float range (``NaN``, ``Infinity`` and ``1e999`` are refused, except in ``meta``
-entries other than ``goal``, which the library does not use); coefficient arrays
+float range (``NaN``, ``Infinity`` and ``1e999`` are refused, except in ``status``
+and in ``meta`` entries other than ``goal``, which no computation uses); coefficient arrays
 are flat; ``meta.goal``, when present, is a state of the model (``n_states`` numbers).
 Consecutive segments must be contiguous relative to their own durations: a gap or
 overlap of more than ``1e-9`` of the shorter duration (or 4 float spacings of the
 switching time) is refused, at any absolute time, and so is a segment lasting less
 than ``2**20`` float spacings of its end time (its time would not be resolved; shift
-the times of such a plan to start near 0).
+the times of such a plan to start near 0). The exact state at every segment's end
+must be finite (a plan whose states overflow is refused).
 
 Limits on what a file may hold (larger files are refused, not truncated):
 
@@ -104,7 +105,7 @@ def plan_from_dict(data: Any, *, where: str = "plan") -> Plan:
     PlanFormatError
         If the format name or version is wrong, or a key is missing or malformed.
     """
-    data = fc.clean_tree(data, where, free=[("meta",)], fixed=("goal",))
+    data = fc.clean_tree(data, where, free=[("meta",), ("status",)], fixed=("goal",))
     if not isinstance(data, Mapping):
         raise PlanFormatError(f"{where}: a plan must be a JSON object, got {type(data).__name__}")
     try:

@@ -30,6 +30,16 @@ def state_label(model: ChainedForm, index: int) -> str:
     return rf"$z_{{{index + 1}}} = {mark}$" if index >= 9 else rf"$z_{index + 1} = {mark}$"
 
 
+def _check_plan(plan: object, where: str) -> None:
+    """``TypeError`` naming ``plan`` unless it is one :class:`~chainedform.Plan`."""
+    if not isinstance(plan, Plan):
+        hint = "; plot one plan of a BatchPlan at a time (batch[i])"
+        raise TypeError(
+            f"{where}: plan must be a chainedform.Plan, got {type(plan).__name__}"
+            + (hint if type(plan).__name__ == "BatchPlan" else "")
+        )
+
+
 def _phase_label(plan: Plan, k: int) -> str:
     return f"{k + 1}: {plan.segments[k].describe()}"
 
@@ -55,6 +65,7 @@ def plot_time_series(
         ``"figure"``, ``"axes"`` (n_states + 2 Axes), ``"lines"`` (n_states + 2 Line2D),
         ``"switches"`` (vertical lines) and ``"labels"`` (phase texts).
     """
+    _check_plan(plan, "plot_time_series")
     model = plan.model
     n_states, length, order = model.n_states, model.length, model.order
     if axes is None:
@@ -149,6 +160,11 @@ def plot_path(
         ``"axes"``, ``"path"`` (LineCollection), ``"start"``, ``"goal"`` (markers),
         ``"switches"`` (markers at switching times), ``"colorbar"`` (or None).
     """
+    _check_plan(plan, "plot_path")
+    from matplotlib.axes import Axes as _Axes
+
+    if ax is not None and not isinstance(ax, _Axes):
+        raise TypeError(f"plot_path: ax must be a matplotlib Axes or None, got {type(ax).__name__}")
     if ax is None:
         import matplotlib.pyplot as plt
 

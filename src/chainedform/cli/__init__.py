@@ -8,12 +8,17 @@ reported as one line on stderr with exit code 2, never a traceback.
 from __future__ import annotations
 
 import argparse
+import os
 import re
 import sys
+import warnings
 from collections.abc import Sequence
+
+import numpy as np
 
 from ..errors import SolverError
 from . import _compare, _plan, _reproduce, _robustness, _simulate, _track, _vehicle
+from ._common import in_flag_names
 
 __all__ = ["main"]
 
@@ -66,17 +71,51 @@ def _join_negative_values(argv: list[str]) -> list[str]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; returns the exit code (0 ok, 1 check failed, 2 bad input)."""
+    """Run the command line; returns the exit code (0 ok, 1 check failed, 2 bad input).
+
+    Every error is one line on stderr naming the flag: bad input, files that cannot be
+    read or written, and solver failures exit with 2. Warnings of numpy and scipy are
+    not printed (a result they would flag is checked and reported by the subcommand).
+    """
     args_list = _join_negative_values(list(sys.argv[1:] if argv is None else argv))
-    parser = build_parser()
-    args = parser.parse_args(args_list)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        args = build_parser().parse_args(args_list)
     try:
-        code: int = args.func(args)
-    except (ValueError, TypeError, OSError, SolverError, ImportError) as exc:
-        message = " ".join(str(exc).split()) or type(exc).__name__
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            warnings.simplefilter("ignore")
+            code: int = args.func(args)
+    except _REPORTED as exc:
+        message = in_flag_names(" ".join(str(exc).split()) or type(exc).__name__)
+        if isinstance(exc, ArithmeticError):
+            message = f"numerical failure ({message}); the values given are beyond the range "
+            message += "this computation can represent"
         sys.stderr.write(f"chainedform {args.command}: error: {message}\n")
         return 2
+    except Exception as exc:  # never a traceback: one line, with a way to see it
+        if os.environ.get("CHAINEDFORM_TRACEBACK"):
+            raise
+        message = " ".join(str(exc).split())
+        sys.stderr.write(
+            f"chainedform {args.command}: internal error: {type(exc).__name__}: {message} "
+            "(set CHAINEDFORM_TRACEBACK=1 to see where)\n"
+        )
+        return 2
     return code
+
+
+#: Errors reported as one line with exit code 2 (``SolverError`` and ``RecursionError``
+#: are ``RuntimeError``s; ``InfeasibleError`` and ``PlanFormatError`` are ``ValueError``s).
+_REPORTED = (
+    ValueError,
+    TypeError,
+    OSError,
+    ImportError,
+    RuntimeError,
+    ArithmeticError,
+    MemoryError,
+    SolverError,
+)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import math
 from typing import Any
+
+from ._common import check_output_dir, nonnegative_int
 
 __all__ = ["register"]
 
@@ -55,8 +58,25 @@ def register(sub: Any) -> None:
     p.set_defaults(func=run)
 
 
+def _check(args: argparse.Namespace) -> None:
+    """The flags, before any work (the campaign runs for minutes)."""
+    nonnegative_int(args.problems, "--problems")
+    nonnegative_int(args.seed, "--seed")
+    nonnegative_int(args.workers, "--workers", low=1)
+    nonnegative_int(args.repeat, "--repeat", low=1)
+    if not (math.isfinite(args.duration) and args.duration > 0.0):
+        raise ValueError(f"--duration must be a positive number of seconds, got {args.duration!r}")
+    if not 0.0 <= args.moving_fraction <= 1.0:
+        raise ValueError(f"--moving-fraction must lie in [0, 1], got {args.moving_fraction!r}")
+    if not (math.isfinite(args.end_tolerance) and args.end_tolerance > 0.0):
+        raise ValueError(f"--end-tolerance must be a positive number, got {args.end_tolerance!r}")
+    check_output_dir(args.out, "--out")
+
+
 def run(args: argparse.Namespace) -> int:
     from ..compare import make_problems, run_campaign
+
+    _check(args)
 
     problems = make_problems(
         args.problems, seed=args.seed, duration=args.duration, moving_fraction=args.moving_fraction

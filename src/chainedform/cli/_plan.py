@@ -8,7 +8,9 @@ from typing import Any
 import numpy as np
 
 from ._common import (
+    FIGURE_SUFFIXES,
     add_model_arguments,
+    check_outputs,
     choose_method,
     format_table,
     model_from_args,
@@ -17,7 +19,11 @@ from ._common import (
     state_from_numbers,
 )
 
-__all__ = ["phase_rows", "planner_options", "register"]
+__all__ = ["TOLERANCE", "phase_rows", "planner_options", "register"]
+
+#: Largest accepted closed-form end error, relative to the problem's scale (its largest
+#: start or goal component); exit 1 beyond it.
+TOLERANCE = 1e-6
 
 
 def register(sub: Any) -> None:
@@ -101,9 +107,15 @@ def register(sub: Any) -> None:
         action="store_true",
         help="paper sequence: choose the switching level for the objective (switch_value=optimal)",
     )
-    p.add_argument("--json", default=None, help="write the plan to this JSON file")
-    p.add_argument("--csv", default=None, help="write the exact time series to this CSV file")
-    p.add_argument("--plot", default=None, help="write the time-series figure to this file")
+    p.add_argument("--json", default=None, help="write the plan to this JSON file (.json)")
+    p.add_argument(
+        "--csv", default=None, help="write the exact time series to this CSV file (.csv)"
+    )
+    p.add_argument(
+        "--plot",
+        default=None,
+        help="write the time-series figure to this file (.png, .pdf, .svg, ...)",
+    )
     p.set_defaults(func=run)
 
 
@@ -160,6 +172,13 @@ def run(args: argparse.Namespace) -> int:
     from ..io import save_plan, write_csv
     from ..planners import plan as make_plan
 
+    check_outputs(
+        [
+            ("--json", args.json, (".json",)),
+            ("--csv", args.csv, (".csv",)),
+            ("--plot", args.plot, FIGURE_SUFFIXES),
+        ]
+    )
     model = model_from_args(args.order, args.length)
     start = state_from_numbers(args.start, "--start", model)
     goal = model.state(state_from_numbers(args.goal, "--goal", model), "--goal")
@@ -185,7 +204,14 @@ def run(args: argparse.Namespace) -> int:
             f"sequence {meta.get('sequence')}, objective {meta.get('objective')}, "
             f"profile {meta.get('profile')}, levels of xi2 {levels}"
         )
-    print(f"end error (closed form) {err:.3e}")
+    scale = float(max(np.max(np.abs(plan.start)), np.max(np.abs(goal))))
+    tol = TOLERANCE * scale
+    print(f"end error (closed form) {err:.3e} (tolerance {TOLERANCE:g} x scale {scale:.6g})")
+    if not err <= tol:
+        print(
+            f"FAILED: the plan misses the goal by {err:.3e}, more than {tol:.3e}; no file written"
+        )
+        return 1
     if args.json:
         save_plan(plan, args.json)
         print(f"plan written to {args.json}")

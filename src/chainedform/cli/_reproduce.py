@@ -19,6 +19,11 @@ def register(sub: Any) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ._common import FIGURE_SUFFIXES, check_outputs
+
+    check_outputs(
+        [("--out", args.out, FIGURE_SUFFIXES), ("--path-out", args.path_out, FIGURE_SUFFIXES)]
+    )
     import matplotlib
 
     matplotlib.use("Agg")

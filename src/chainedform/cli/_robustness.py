@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
+from ._common import check_output_dir, nonnegative_int
 from ._track import add_controller_arguments, flagged, replanning_from_args, weights_from_args
 
 __all__ = ["register"]
@@ -66,6 +67,10 @@ def run(args: argparse.Namespace) -> int:
     from ..tracking import TVLQR
     from ..tracking.campaign import Uncertainty, default_scenarios, run_robustness
 
+    nonnegative_int(args.runs, "--runs", low=1)
+    nonnegative_int(args.seed, "--seed")
+    nonnegative_int(args.workers, "--workers", low=1)
+    check_output_dir(args.out, "--out")
     vehicles, methods = _keep(args.vehicles), _keep(args.methods)
     scenarios = [
         s

@@ -3,19 +3,20 @@
 from __future__ import annotations
 
 import argparse
-import json
 from collections.abc import Iterator
 from contextlib import contextmanager
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ._common import (
     add_model_arguments,
+    check_animation_path,
+    check_outputs,
     choose_method,
     format_table,
     model_from_args,
+    nonnegative_int,
     number_list,
     parse_numbers,
     parse_option,
@@ -257,6 +258,7 @@ def register(sub: Any) -> None:
 
 def _target(args: argparse.Namespace) -> Any:
     """The plan or vehicle trajectory to execute."""
+    from .._file_checks import read_json_file
     from ..io import plan_from_dict
     from ..planners import plan
     from ..vehicles import plan_vehicle, trajectory_from_dict
@@ -269,13 +271,10 @@ def _target(args: argparse.Namespace) -> Any:
     if args.file is not None:
         if args.vehicle or args.start or args.goal:
             raise ValueError("give either FILE or --vehicle/--start/--goal, not both")
-        try:
-            data = json.loads(Path(args.file).read_text(encoding="utf-8"))
-        except json.JSONDecodeError as exc:
-            raise ValueError(f"{args.file}: not valid JSON ({exc})") from None
+        data = read_json_file(args.file)
         if isinstance(data, dict) and data.get("format") == "chainedform.vehicle_trajectory":
-            return trajectory_from_dict(data)
-        return plan_from_dict(data)
+            return trajectory_from_dict(data, where=args.file)
+        return plan_from_dict(data, where=args.file)
     if args.start is None or args.goal is None:
         raise ValueError("give FILE, or --start and --goal (with --vehicle for a vehicle)")
     if args.vehicle is not None:
@@ -329,10 +328,9 @@ def _errors(result: Any) -> str:
 def run(args: argparse.Namespace) -> int:
     from ..tracking import TVLQR, OpenLoop, simulate_closed_loop
 
-    if args.animate is not None and Path(args.animate).suffix.lower() not in (".gif", ".mp4"):
-        raise ValueError(f"--animate must end in .gif or .mp4, got {args.animate!r}")
-    if args.plot is not None and Path(args.plot).suffix.lower() != ".png":
-        raise ValueError(f"--plot must end in .png, got {args.plot!r}")
+    check_outputs([("--plot", args.plot, (".png",)), ("--animate", args.animate, (".gif", ".mp4"))])
+    check_animation_path(args.animate)
+    nonnegative_int(args.seed, "--seed")
     saturation = args.saturation
     if saturation is not None and len(saturation) == 1:
         saturation = saturation[0]

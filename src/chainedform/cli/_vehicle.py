@@ -5,13 +5,27 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
+import sys
 from typing import Any
 
-from ._common import format_table, number_list, parse_option
+import numpy as np
 
-__all__ = ["TOLERANCE", "parse_option", "register"]
+from .._limits import MAX_FPS, MAX_FRAMES
+from ._common import (
+    FIGURE_SUFFIXES,
+    check_animation_path,
+    check_outputs,
+    format_table,
+    number_list,
+    parse_option,
+    tight_atol,
+    within,
+)
 
-#: Largest accepted end-state error of the physical re-simulation (exit 1 beyond it).
+__all__ = ["MAX_FPS", "TOLERANCE", "parse_option", "register"]
+
+#: Largest accepted end-state error of the physical re-simulation, relative to each state
+#: component's scale (its largest abs along the trajectory); exit 1 beyond it.
 TOLERANCE = 1e-6
 
 _PARAM_HELP = {
@@ -75,9 +89,22 @@ def _add_common(p: argparse.ArgumentParser) -> None:
         help="largest accepted abs(th) in degrees, below 90 (%(default)g)",
     )
     p.add_argument("--animate", default=None, metavar="F", help="write an animation (.gif/.mp4)")
-    p.add_argument("--frames", type=int, default=None, help="animation frames (default fps*T+1)")
-    p.add_argument("--fps", type=float, default=20.0, help="animation frame rate (%(default)g)")
-    p.add_argument("--frame", default=None, metavar="F", help="write one still frame (PNG)")
+    p.add_argument(
+        "--frames",
+        type=int,
+        default=None,
+        help=f"animation frames, 2 to {MAX_FRAMES} (default fps*T+1)",
+    )
+    p.add_argument(
+        "--fps",
+        type=float,
+        default=20.0,
+        help=f"animation frame rate, at most {MAX_FPS:g} (%(default)g); fps*T+1 at most "
+        f"{MAX_FRAMES} frames",
+    )
+    p.add_argument(
+        "--frame", default=None, metavar="F", help="write one still frame (.png, .pdf, ...)"
+    )
     p.add_argument(
         "--frame-time", type=float, default=None, help="time of --frame in s (default: middle)"
     )
@@ -132,6 +159,7 @@ def run(args: argparse.Namespace) -> int:
     from ..vehicles import get_vehicle, plan_vehicle, simulate_vehicle
     from ..vehicles._base import SteeredVehicle
 
+    _check_request(args)
     params = {
         k[len("param_") :]: v
         for k, v in vars(args).items()
@@ -174,9 +202,20 @@ def run(args: argparse.Namespace) -> int:
             f"peak |phi| {math.degrees(phi):.6g} deg at t = {t_phi:.6g} s "
             f"(max_steering {math.degrees(vehicle.max_steering):.6g} deg)"
         )
-    sim = simulate_vehicle(traj)
+    if args.frame and args.frame_time is not None and not traj.t0 <= args.frame_time <= traj.t_end:
+        raise ValueError(
+            f"--frame-time must lie in [{traj.t0:g}, {traj.t_end:g}] s, got {args.frame_time:g}"
+        )
+    if args.animate:
+        from ..vehicles.animation import frame_times
+
+        frame_times(traj, fps=args.fps, frames=args.frames)  # the frame count, before any work
+    _, states, _ = traj.sample(201)
+    scales = np.max(np.abs(np.vstack([states, traj.goal_state[None, :]])), axis=0)
+    atol = tight_atol(scales, 1e-13)
+    sim = simulate_vehicle(traj, atol=atol)
     print(
-        "physical re-simulation (solve_ivp DOP853, rtol 1e-12, atol 1e-13, restarted at "
+        f"physical re-simulation (solve_ivp DOP853, rtol 1e-12, atol {atol:.3g}, restarted at "
         f"{len(traj.breakpoints) - 2} switches, {sim.n_rhs} rhs calls):"
     )
     velocity = f", velocity {sim.velocity_error:.3e}" if vehicle.model.order >= 2 else ""
@@ -185,11 +224,37 @@ def run(args: argparse.Namespace) -> int:
         f"{velocity}, largest state component {sim.final_error:.3e}; max deviation from the "
         f"exact trajectory {sim.max_deviation:.3e}"
     )
+    ok, worst = within(np.abs(sim.final_state - traj.goal_state), scales, TOLERANCE, atol)
+    print(
+        f"  tolerance {TOLERANCE:g} x each state component's scale (its largest |value| along "
+        f"the trajectory), at least 100 x atol: end error {worst:.3g} x tolerance"
+    )
     _outputs(args, traj)
-    if sim.final_error > TOLERANCE:
-        print(f"FAILED: end-state error {sim.final_error:.3e} exceeds {TOLERANCE:g}")
+    if not ok:
+        print(f"FAILED: end-state error {sim.final_error:.3e} is {worst:.3g} x the tolerance")
         return 1
     return 0
+
+
+def _check_request(args: argparse.Namespace) -> None:
+    """Output files and animation limits, checked before any work."""
+    if not (math.isfinite(args.fps) and 0.0 < args.fps <= MAX_FPS):
+        raise ValueError(f"--fps must lie in (0, {MAX_FPS:g}], got {args.fps:g}")
+    if args.frames is not None and not 2 <= args.frames <= MAX_FRAMES:
+        raise ValueError(f"--frames must be an integer from 2 to {MAX_FRAMES}, got {args.frames}")
+    if args.frame_time is not None and not math.isfinite(args.frame_time):
+        raise ValueError(f"--frame-time must be a finite time in s, got {args.frame_time!r}")
+    check_outputs(
+        [
+            ("--json", args.json, (".json",)),
+            ("--csv", args.csv, (".csv",)),
+            ("--plot", args.plot, FIGURE_SUFFIXES),
+            ("--path-plot", args.path_plot, FIGURE_SUFFIXES),
+            ("--frame", args.frame, FIGURE_SUFFIXES),
+            ("--animate", args.animate, (".gif", ".mp4")),
+        ]
+    )
+    check_animation_path(args.animate)
 
 
 def _pose(p: Any) -> str:
@@ -243,5 +308,7 @@ def _outputs(args: argparse.Namespace, traj: Any) -> None:
     if args.animate:
         from ..vehicles import animate
 
-        path = animate(traj, args.animate, fps=args.fps, frames=args.frames)
+        # No progress bar unless stderr is a terminal: stderr carries only the error line.
+        bar = sys.stderr.isatty()
+        path = animate(traj, args.animate, fps=args.fps, frames=args.frames, progress=bar)
         print(f"animation written to {path}")

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from .._limits import MAX_FRAMES
 from .._validation import positive_float
 from ._drawing import VehicleArtists, trajectory_extent
 from .trajectory import VehicleTrajectory
@@ -32,14 +33,27 @@ def frame_times(
     Returns
     -------
     ndarray, shape (n_frames,)
-        From start to end inclusive; at least 2 frames.
+        From start to end inclusive; at least 2 and at most ``MAX_FRAMES`` (10,000) frames.
+
+    Raises
+    ------
+    ValueError
+        For more than ``MAX_FRAMES`` frames.
     """
     fps = positive_float(fps, "fps")
     if frames is None:
-        n = max(2, math.ceil(fps * trajectory.duration) + 1)
+        count = fps * trajectory.duration
+        if count + 1 > MAX_FRAMES:
+            raise ValueError(
+                f"fps = {fps:g} gives {count + 1:.6g} frames over {trajectory.duration:g} s, "
+                f"more than the limit of {MAX_FRAMES}; lower fps or give frames"
+            )
+        n = max(2, math.ceil(count) + 1)
     else:
         if isinstance(frames, bool) or not isinstance(frames, (int, np.integer)) or frames < 2:
             raise ValueError(f"frames must be an integer >= 2, got {frames!r}")
+        if frames > MAX_FRAMES:
+            raise ValueError(f"frames must be at most {MAX_FRAMES}, got {frames}")
         n = int(frames)
     return np.linspace(trajectory.t0, trajectory.t_end, n)
 

@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .. import _file_checks as fc
 from .._validation import FloatArray
 from ..errors import ChartError, PlanFormatError
 from ..io import plan_from_dict, plan_to_dict
@@ -334,35 +335,64 @@ class VehicleTrajectory:
         )
 
 
-def trajectory_from_dict(data: Any) -> VehicleTrajectory:
+def trajectory_from_dict(data: Any, *, where: str = "trajectory") -> VehicleTrajectory:
     """Rebuild a trajectory from :meth:`VehicleTrajectory.to_dict` output.
+
+    The ``plan`` entry is read by :func:`chainedform.plan_from_dict` (same checks and
+    limits); ``vehicle`` must be ``{"kind": name, "params": {name: number}}`` and
+    ``max_angle`` a number; ``summary`` is ignored.
+
+    Parameters
+    ----------
+    data : dict
+    where : str
+        Name of the source in error messages (the file's path when loading).
 
     Raises
     ------
     PlanFormatError
-        For another format, an unsupported version or missing keys.
+        For another format, an unsupported version, missing or malformed keys, an
+        unknown vehicle or parameter, or a plan that leaves the vehicle's chart.
     """
     from .registry import get_vehicle
 
+    data = fc.clean_tree(
+        data, where, free=[("summary",), ("plan", "meta"), ("plan", "status")], fixed=("goal",)
+    )
     if not isinstance(data, dict) or data.get("format") != TRAJECTORY_FORMAT:
-        raise PlanFormatError(f"not a {TRAJECTORY_FORMAT!r} file (its 'format' key differs)")
-    if data.get("version") != TRAJECTORY_VERSION:
         raise PlanFormatError(
-            f"unsupported vehicle trajectory version {data.get('version')!r}; this chainedform "
-            f"reads version {TRAJECTORY_VERSION}"
+            f"{where}: not a {TRAJECTORY_FORMAT!r} file (its 'format' key differs)"
         )
     try:
-        vehicle = get_vehicle(data["vehicle"]["kind"], **data["vehicle"].get("params", {}))
-        return VehicleTrajectory(vehicle, plan_from_dict(data["plan"]), float(data["max_angle"]))
-    except KeyError as exc:
-        raise PlanFormatError(f"vehicle trajectory lacks the key {exc.args[0]!r}") from None
+        kind, params, max_angle = fc.trajectory_fields(data, TRAJECTORY_VERSION)
+    except PlanFormatError as exc:
+        raise PlanFormatError(f"{where}: {exc}") from None
+    try:
+        vehicle = get_vehicle(kind, **params)
+    except (TypeError, ValueError) as exc:
+        raise PlanFormatError(f"{where}: vehicle: {' '.join(str(exc).split())}") from None
+    plan = plan_from_dict(data["plan"], where=f"{where}: plan")
+    try:
+        with np.errstate(over="raise", invalid="raise", divide="raise"):
+            return VehicleTrajectory(vehicle, plan, max_angle)
+    except (TypeError, ValueError) as exc:
+        raise PlanFormatError(f"{where}: {' '.join(str(exc).split())}") from None
+    except (ArithmeticError, RuntimeWarning) as exc:  # overflow: the chart cannot be checked
+        raise PlanFormatError(
+            f"{where}: the trajectory's values overflow ({exc}); they are too large to check "
+            "the vehicle's chart"
+        ) from None
 
 
 def load_trajectory(path: str | os.PathLike[str]) -> VehicleTrajectory:
-    """Read a trajectory written by :meth:`VehicleTrajectory.save`."""
-    text = Path(path).read_text(encoding="utf-8")
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise PlanFormatError(f"{path}: not valid JSON ({exc})") from exc
-    return trajectory_from_dict(data)
+    """Read a trajectory written by :meth:`VehicleTrajectory.save`.
+
+    Raises
+    ------
+    PlanFormatError
+        If the file is not JSON, not a supported trajectory, malformed or beyond the
+        limits of plan files (:mod:`chainedform.io`).
+    FileNotFoundError
+        If the file does not exist.
+    """
+    return trajectory_from_dict(fc.read_json_file(path), where=str(path))
