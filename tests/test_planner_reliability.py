@@ -222,3 +222,24 @@ def test_batches_that_rounding_would_break_are_refused_with_their_indices() -> N
     start = np.array([[3.0, 0.5, 1.0], [3e40, 5e39, 1e40]])
     with pytest.raises(cf.SolverError, match=r"problems \[1\]"):
         cf.plan(start, np.zeros(3))
+
+
+@pytest.mark.parametrize(
+    ("options", "match"),
+    [
+        ({"bogus_option": 1}, "refused by IPOPT"),
+        ({"tol": -1}, r"solver_options\['tol'\] must be positive"),
+        ({"max_iter": "many"}, r"solver_options\['max_iter'\] must be a non-negative integer"),
+    ],
+)
+def test_ipopt_option_errors_name_the_option(options: dict[str, Any], match: str) -> None:
+    pytest.importorskip("casadi", reason="needs the ocp extra (CasADi)")
+    with pytest.raises(ValueError, match=match):
+        cf.plan(
+            [3, 0.5, 1],
+            [0, 0, 0],
+            method="ocp",
+            total_duration=4.0,
+            n_intervals=20,
+            solver_options=options,
+        )

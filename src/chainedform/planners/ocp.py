@@ -132,7 +132,7 @@ def solve(
         raise TypeError(
             f"solver_options must be a mapping of IPOPT options, got {solver_options!r}"
         )
-    ipopt = {**DEFAULT_IPOPT_OPTIONS, **dict(solver_options or {})}
+    ipopt = {**DEFAULT_IPOPT_OPTIONS, **_checked_ipopt_options(solver_options or {})}
 
     if objective == "energy":
         if problem.total_duration is None:
@@ -188,7 +188,14 @@ def solve(
             ipopt_options=ipopt,
         )
 
-    sol = run(guess_x, guess_u)
+    try:
+        sol = run(guess_x, guess_u)
+    except RuntimeError as exc:  # IPOPT refuses an option only when the solver is built
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise ValueError(
+            f"solver_options were refused by IPOPT ({first}); check the option names and "
+            "values against the IPOPT documentation"
+        ) from None
     retried = False
     if not sol.success and warm_start is None:
         # With xi2 = 0 and zero inputs along the whole guess, xi3 is insensitive to every
@@ -228,6 +235,35 @@ def solve(
         hint="tighten solver_options 'tol'/'constr_viol_tol' or rescale the problem",
         solver={"name": "ipopt", "status": sol.status, "iterations": sol.iterations},
     )
+
+
+#: IPOPT options checked here (the commonest; others go to IPOPT as given): positive
+#: tolerances and times, non-negative integer counts.
+_POSITIVE_IPOPT_OPTIONS = frozenset(
+    {"tol", "constr_viol_tol", "acceptable_tol", "dual_inf_tol", "compl_inf_tol", "max_cpu_time"}
+)
+_COUNT_IPOPT_OPTIONS = frozenset({"max_iter", "print_level", "acceptable_iter"})
+
+
+def _checked_ipopt_options(options: Mapping[str, Any]) -> dict[str, Any]:
+    """``solver_options`` with names and values checked (``ValueError``/``TypeError``)."""
+    out: dict[str, Any] = {}
+    for key, value in options.items():
+        if not isinstance(key, str) or not key:
+            raise TypeError(f"solver_options keys must be IPOPT option names, got {key!r}")
+        label = f"solver_options[{key!r}]"
+        if key in _POSITIVE_IPOPT_OPTIONS:
+            value = positive_float(value, label)
+        elif key in _COUNT_IPOPT_OPTIONS:
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
+                raise ValueError(f"{label} must be a non-negative integer, got {value!r}")
+            value = int(value)
+        elif isinstance(value, bool) or not isinstance(value, (str, int, float, np.number)):
+            raise TypeError(f"{label} must be a number or a string, got {value!r}")
+        elif isinstance(value, (float, np.floating)) and not math.isfinite(value):
+            raise ValueError(f"{label} must be finite, got {value!r}")
+        out[key] = value
+    return out
 
 
 def ocp(
