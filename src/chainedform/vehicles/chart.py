@@ -18,7 +18,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.optimize import brentq, minimize_scalar
 
 from .._validation import FloatArray, as_float_array, equilibrium_positions, finite_float
 from ..errors import ChartError
@@ -37,6 +36,11 @@ __all__ = [
 DEFAULT_MAX_ANGLE = math.radians(80.0)
 
 _SAMPLES_PER_SEGMENT = 257
+
+
+#: Rounding slack of the chart check: a plan whose planner held ``abs(tan th)`` at the bound
+#: ``tan(max_angle)`` touches it up to rounding.
+CHART_RTOL = 1e-9
 
 
 def validate_max_angle(max_angle: Any) -> float:
@@ -156,6 +160,8 @@ def chart_exit(
         ``None`` when ``abs(q) <= bound`` throughout; otherwise the first
         crossing time (s) and ``q`` there, and the time and value of the largest ``abs(q)``.
     """
+    from scipy.optimize import minimize_scalar
+
     q = component(index) if quantity is None else quantity
     if not plan.segments:
         x2 = float(q(plan.start))
@@ -199,6 +205,8 @@ def _first_crossing(
     plan: Plan, k: int, tau: FloatArray, bound: float, t_over: float, quantity: StateQuantity
 ) -> tuple[float, float]:
     """Earliest local time before ``t_over`` where ``abs(q)`` reaches ``bound`` (brentq)."""
+    from scipy.optimize import brentq
+
     seg = plan.segments[k]
     grid = np.append(tau[tau < t_over], t_over)
     a = np.abs(_on_segment(plan, k, grid, quantity))
@@ -240,7 +248,7 @@ def check_chart(
         Naming the first time the angle passes ``max_angle`` and the largest angle reached.
     """
     limit = validate_max_angle(max_angle)
-    found = chart_exit(plan, math.tan(limit), index=index)
+    found = chart_exit(plan, math.tan(limit) * (1.0 + CHART_RTOL), index=index)
     if found is None:
         return
     t_exit, x_exit, t_peak, x_peak = found
