@@ -241,7 +241,8 @@ class Problem:
     @property
     def is_batch(self) -> bool:
         """Whether this is a batch of problems (``start`` of shape ``(N, n_states)``)."""
-        return self.start_positions.ndim == 2
+        positions = self.__dict__.get("_positions")
+        return (self.start if positions is None else positions[0]).ndim == 2
 
     def __len__(self) -> int:
         return int(self.start_positions.shape[0]) if self.is_batch else 1

@@ -100,10 +100,14 @@ def level_conditioning(phases: Sequence[object], x2: float, g2: float, scale3: f
     rounding of about ``eps L``, which a ``u1`` phase of displacement ``D`` carries into
     ``xi3`` as ``eps L abs(D)``: large when the level is far below the problem's ``xi2``.
     """
-    moved = sum(
-        abs(seg.displacement) for seg in phases if isinstance(seg, Phase) and seg.input == 1
-    )
-    return 2.0**-52 * max(abs(x2), abs(g2)) * moved / scale3
+    level = max(abs(x2), abs(g2))
+    if level == 0.0:
+        return 0.0
+    moved = 0.0
+    for seg in phases:
+        if isinstance(seg, Phase) and seg.input == 1:
+            moved += abs(seg.displacement)
+    return 2.0**-52 * level * moved / scale3
 
 
 def check_input_bounds(peaks: FloatArray, bounds: tuple[float, float] | None, rtol: float) -> None:

@@ -273,14 +273,12 @@ def solve_state_switching(
 def _position_scales(start: list[float], goal: list[float], n: int) -> tuple[float, float, float]:
     """:func:`._verify.problem_scale` of a length-3 problem from its Python floats (the hot
     path), once for each of ``xi1..xi3``."""
-    big = TINY_SCALE
-    for values in (start, goal):
-        for i, v in enumerate(values):
-            a = abs(v)
-            if i % n == 2 and a < 1.0:
-                a = math.sqrt(a)  # xi3 weighs 2 in the chain's dilation
-            if a > big:
-                big = a
+    big = max(max(map(abs, start)), max(map(abs, goal)), TINY_SCALE)
+    xi3 = max(abs(start[2]), abs(goal[2]))
+    for i in range(n + 2, len(start), n):  # derivatives of xi3 weigh 2 as well
+        xi3 = max(xi3, abs(start[i]), abs(goal[i]))
+    if xi3 < big * big:  # xi3 weighs 2 in the chain's dilation: its root may be larger
+        big = max(big, math.sqrt(xi3))
     return big, big, big
 
 
