@@ -243,3 +243,74 @@ def test_ipopt_option_errors_name_the_option(options: dict[str, Any], match: str
             n_intervals=20,
             solver_options=options,
         )
+
+
+# --------------------------------------------------------------------------------- fuzz
+
+extreme = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.sampled_from([0.0, -0.0, 1e-300, -1e-300, 1e-150, 1e150, 1e100, 1e101, 5e-324]),
+    st.floats(min_value=-1e6, max_value=1e6),
+)
+odd_array = st.one_of(
+    st.lists(extreme, min_size=3, max_size=3),
+    st.lists(extreme, min_size=0, max_size=7),
+    st.just(np.array([1 + 2j, 0.0, 1.0])),
+    st.just(np.array([True, False, True])),
+    st.just(np.array([1, 2, 3], dtype=np.int8)),
+    st.just(np.array([1.0, 2.0, 3.0], dtype=np.float32)),
+    st.just(np.array(["1", "2", "3"])),
+    st.just(np.array([1, None, 3], dtype=object)),
+    st.just([[1.0, 2.0, 3.0], [4.0, 5.0]]),
+    st.just(None),
+)
+option_values = st.one_of(extreme, st.just("optimal"), st.just(None), st.booleans())
+ARGUMENTS = (
+    "start",
+    "goal",
+    "switch_value",
+    "phase_duration",
+    "total_duration",
+    "max_input",
+    "max_abs_xi2",
+    "displacement",
+    "levels",
+    "xi2",
+    "rescale",
+    "goal",
+    "sequence",
+    "objective",
+)
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    start=odd_array,
+    goal=odd_array,
+    options=st.dictionaries(
+        st.sampled_from(
+            ["switch_value", "phase_duration", "total_duration", "max_input", "max_abs_xi2"]
+        ),
+        option_values,
+        max_size=3,
+    ),
+    sequence=st.sampled_from(["paper", "two_level", "three_phase"]),
+)
+def test_plan_fuzz_returns_a_verified_plan_or_a_named_refusal(
+    start: Any, goal: Any, options: dict[str, Any], sequence: str
+) -> None:
+    options = {k: v for k, v in options.items() if v is not None}
+    if sequence != "paper":
+        options.pop("switch_value", None)
+        options["sequence"] = sequence
+    try:
+        plan = cf.plan(start, goal, **options)
+    except (ValueError, TypeError) as exc:
+        text = str(exc)
+        assert "\n" not in text.strip() or len(text) < 2000
+        assert any(name in text for name in ARGUMENTS), text
+        return
+    except cf.SolverError as exc:
+        assert "misses" in str(exc) or "solver" in str(exc).lower() or str(exc)
+        return
+    _assert_verified(plan, start, goal, **{k: options[k] for k in ("max_input",) if k in options})

@@ -72,7 +72,10 @@ def slot_displacements(s1: Any, s2: Any, x2: Any, g2: Any, d1_total: Any, d3_tot
     Floats or arrays (broadcast); returns a 5-tuple of the same kind. With
     ``s2 = 0`` this is the paper's step list exactly: ``d1 = D3 / c``.
     """
-    d1 = (d3_total - s2 * d1_total) / (s1 - s2)
+    gap = s1 - s2
+    if isinstance(gap, float) and gap == 0.0:  # levels rounding merged: inadmissible
+        return (math.inf, math.inf, math.inf, math.inf, math.inf)
+    d1 = (d3_total - s2 * d1_total) / gap
     return (s1 - x2, d1, s2 - s1, d1_total - d1, g2 - s2)
 
 
