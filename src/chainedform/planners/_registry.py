@@ -9,9 +9,9 @@ and calls it.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any, overload
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -21,6 +21,12 @@ from ..errors import NotAtRestError
 from ..model import ChainedForm
 from ..problem import PROBLEM_OPTIONS, Problem, as_model
 from ._capabilities import PAPER_MODEL, Capabilities
+from ._listing import MethodTable, describe_method
+
+if TYPE_CHECKING:
+    from ..batch import BatchPlan
+    from ..plans import Plan
+    from ..polynomial_batch import PolynomialBatchPlan
 
 __all__ = [
     "DEFAULT_METHOD",
@@ -28,8 +34,10 @@ __all__ = [
     "available_methods",
     "default_method",
     "get_method",
+    "methods",
     "methods_supporting",
     "plan",
+    "plan_batch",
     "register_method",
     "register_planner",
 ]
@@ -152,6 +160,35 @@ def available_methods() -> tuple[str, ...]:
     return tuple(sorted(_METHODS))
 
 
+def methods(model: ChainedForm | None = None) -> MethodTable:
+    """Every registered planning method with its options, defaults and capabilities.
+
+    Parameters
+    ----------
+    model : ChainedForm, optional
+        List only the methods that plan for this chained form (default: all).
+
+    Returns
+    -------
+    MethodTable
+        One row per method, sorted by name: its own options with their defaults (read
+        from its ``solve`` function), the problem bounds it honours, and the models on
+        which it plans, accepts moving starts and goals, and plans batches. Printing it
+        gives a table with one line per method (the ``chainedform methods`` command
+        prints the same); ``methods()["ocp"]`` is one row.
+
+    Examples
+    --------
+    >>> import chainedform as cf
+    >>> "min_energy" in cf.methods().names
+    True
+    >>> cf.methods()["ocp"].option("n_intervals").default
+    100
+    """
+    names = available_methods() if model is None else methods_supporting(as_model(model))
+    return MethodTable(tuple(describe_method(_METHODS[name]) for name in names))
+
+
 def get_method(name: str) -> PlannerSpec:
     """The spec registered under ``name``; ``ValueError`` listing the choices otherwise."""
     try:
@@ -246,6 +283,39 @@ def _check(spec: PlannerSpec, problem: Problem) -> None:
         )
 
 
+@overload
+def plan(
+    start: Sequence[float],
+    goal: Sequence[float],
+    *,
+    model: ChainedForm | None = None,
+    method: str = "state_switching",
+    **options: Any,
+) -> Plan: ...
+
+
+@overload
+def plan(
+    start: Sequence[Sequence[float]],
+    goal: ArrayLike,
+    *,
+    model: ChainedForm | None = None,
+    method: str = "state_switching",
+    **options: Any,
+) -> BatchPlan | PolynomialBatchPlan: ...
+
+
+@overload
+def plan(
+    start: ArrayLike,
+    goal: ArrayLike,
+    *,
+    model: ChainedForm | None = None,
+    method: str = "state_switching",
+    **options: Any,
+) -> Any: ...
+
+
 def plan(
     start: ArrayLike,
     goal: ArrayLike,
@@ -256,6 +326,11 @@ def plan(
 ) -> Any:
     """Plan a motion of a chained form from ``start`` to ``goal``.
 
+    Every method, with its options and their defaults, the bounds it honours and the
+    models and starts it supports, is listed by :func:`methods` (or the
+    ``chainedform methods`` command); each method's options are described in its
+    module (:mod:`chainedform.planners.state_switching`, ``.min_energy``, ``.ocp``, ...).
+
     Parameters
     ----------
     start, goal : array_like, shape (n,) or (n k,), or (N, n) / (N, n k) for a batch
@@ -265,7 +340,7 @@ def plan(
     model : ChainedForm, optional
         The chained form; ``None`` is the paper's ``ChainedForm(order=2, length=3)``.
     method : str
-        A registered method, see :func:`available_methods`.
+        A registered method, see :func:`methods`.
     **options
         Keyword options of the method, and the problem bounds ``total_duration``,
         ``max_input``, ``max_abs_xi2`` where the method honours them; unknown
@@ -273,9 +348,11 @@ def plan(
 
     Returns
     -------
-    Plan or BatchPlan
-        A :class:`~chainedform.Plan` for one problem; a
-        :class:`~chainedform.BatchPlan` when ``start`` or ``goal`` is 2-D.
+    Plan or BatchPlan or PolynomialBatchPlan
+        A :class:`~chainedform.Plan` for one problem; a batch when ``start`` or ``goal``
+        is 2-D (:func:`plan_batch` is the same call, typed and checked as a batch). For
+        type checkers the result is a ``Plan`` when both are sequences of numbers, a batch
+        when ``start`` is a sequence of sequences, and unknown (``Any``) for arrays.
 
     Raises
     ------
@@ -306,4 +383,61 @@ def plan(
     bounds = {k: options.pop(k) for k in PROBLEM_OPTIONS if k in options} if options else {}
     problem = Problem.build(start, goal, model=model, **bounds)
     _check(spec, problem)
-    return spec.solve(problem, **options)
+    result = spec.solve(problem, **options)
+    if getattr(result, "status", None) is None:
+        # Every plan is checked before it is returned: planners that do not record their
+        # own verification are verified here on the exact end state.
+        from ._verify import verify_result
+
+        verify_result(result, problem, spec.name)
+    return result
+
+
+def plan_batch(
+    start: ArrayLike,
+    goal: ArrayLike,
+    *,
+    model: ChainedForm | None = None,
+    method: str = "state_switching",
+    **options: Any,
+) -> BatchPlan | PolynomialBatchPlan:
+    """Plan ``N`` problems in one vectorised call: :func:`plan` for 2-D arrays, typed.
+
+    Parameters
+    ----------
+    start, goal : array_like, shape (N, n) or (N, n k); one of them may be 1-D
+        Start and goal of each problem (positions at rest or full states); a 1-D
+        ``start`` or ``goal`` is shared by every problem.
+    model : ChainedForm, optional
+    method : str
+        A method that declares batches on ``model`` (see :func:`methods`, column
+        ``batch``).
+    **options
+        As for :func:`plan`.
+
+    Returns
+    -------
+    BatchPlan or PolynomialBatchPlan
+        ``batch[i]`` is the :class:`~chainedform.Plan` of problem ``i``.
+
+    Raises
+    ------
+    ValueError
+        If neither ``start`` nor ``goal`` is 2-D (use :func:`plan` for one problem), or
+        the method plans one problem at a time; and as :func:`plan`.
+    """
+    if not (_is_batch(start) or _is_batch(goal)):
+        raise ValueError(
+            "plan_batch needs start or goal of shape (N, n) (one row per problem), got "
+            f"shapes {np.shape(start)} and {np.shape(goal)}; use plan() for one problem"
+        )
+    from ..batch import BatchPlan
+    from ..polynomial_batch import PolynomialBatchPlan
+
+    result = plan(start, goal, model=model, method=method, **options)
+    if not isinstance(result, (BatchPlan, PolynomialBatchPlan)):
+        raise ValueError(
+            f"method {method!r} returned {type(result).__name__}, not a batch; plan its "
+            "problems one at a time with plan()"
+        )
+    return result

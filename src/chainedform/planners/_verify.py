@@ -33,6 +33,7 @@ __all__ = [
     "relative_error",
     "status",
     "verify_plan",
+    "verify_result",
     "xi2_peak",
 ]
 
@@ -184,3 +185,35 @@ def verify_plan(
         margins["max_abs_xi2"] = problem.max_abs_xi2 - top
     plan._record_status(status(error, relative, margins, solver))
     return plan
+
+
+def verify_result(result: Any, problem: Problem, method: str) -> Any:
+    """Verify a planner's result that carries no status: a :class:`~chainedform.Plan`, or a
+    batch with ``final_state`` of shape ``(N, n_states)`` (each problem checked; the
+    message names the problems that miss)."""
+    hint = "the planner's result misses; report it with the problem"
+    if isinstance(result, Plan):
+        return verify_plan(result, problem, method, hint=hint)
+    end = np.asarray(result.final_state)
+    goal = np.broadcast_to(problem.goal, end.shape)
+    start = np.broadcast_to(problem.start, end.shape)
+    w = chain_weights(problem.model)
+    size = np.maximum(np.abs(start), np.abs(goal))
+    scale = np.maximum(np.maximum(size.max(axis=1), (size ** (1.0 / w)).max(axis=1)), TINY_SCALE)
+    error = np.abs(end - goal).max(axis=1)
+    relative = error / scale
+    missed = np.flatnonzero(~(relative <= GOAL_RTOL))
+    if missed.size:
+        raise SolverError(
+            f"{method}: the plans of {missed.size} problem(s) miss their goals (problems "
+            f"{missed[:10].tolist()}{'...' if missed.size > 10 else ''}); plan them one at a time"
+        )
+    if problem.max_input is not None:
+        peaks = np.asarray(result.peak_inputs())
+        u = np.array(problem.max_input)
+        if np.any(peaks > u * (1.0 + BOUND_RTOL)):
+            raise SolverError(f"{method}: some plans' peak inputs exceed max_input={list(u)}")
+    object.__setattr__(
+        result, "status", status(float(error.max(initial=0.0)), float(relative.max(initial=0.0)))
+    )
+    return result
