@@ -87,3 +87,13 @@ def test_vs_flatsys_quick(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> No
     rest = lane["flatsys, default basis, ends at rest"].split(" | ")
     assert rest[-1] == "steering singular (90 deg) |"
     assert rest[5] == "-" and math.isclose(float(rest[6]), 0.5 * math.pi, rel_tol=1e-3)
+
+
+def test_min_time_benchmark_quick(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    pytest.importorskip("casadi")
+    bench = _load("min_time", monkeypatch)
+    out = tmp_path / "min_time.md"
+    assert bench.main(["--problems", "1", "--intervals", "20", "--out", str(out)]) == 0
+    text = out.read_text(encoding="utf-8")
+    assert "| paper | paper |" in text and "## Measurements" in text
+    assert "target" not in text  # the user-facing page lists measurements only

@@ -19,6 +19,7 @@ from chainedform.compare import (
     MethodVariant,
     Problem,
     RunRecord,
+    check_variant,
     default_variants,
     make_problems,
     paper_problem,
@@ -49,13 +50,22 @@ def _methods() -> list[str]:
 
 
 def test_default_variants_cover_every_registered_method() -> None:
-    # The campaign plans the paper's system: every method that declares it takes part.
+    # The campaign plans the paper's system: every method that declares it takes part, unless
+    # it cannot run with its defaults (it needs an option the campaign does not give).
     paper = [
         m for m in cf.available_methods() if cf.SECOND_ORDER in cf.get_method(m).capabilities.models
     ]
-    labels = [v.label for v in default_variants()]
-    assert {v.method for v in default_variants()} == set(paper)
+    runnable = []
     for name in paper:
+        try:
+            check_variant(MethodVariant(name), paper_problem())
+        except ValueError:
+            continue
+        runnable.append(name)
+    assert {"state_switching", "min_energy", "holonomy"} <= set(runnable)
+    labels = [v.label for v in default_variants()]
+    assert {v.method for v in default_variants()} <= set(paper)
+    for name in runnable:
         assert name in labels
     assert len(set(labels)) == len(labels)
 
@@ -138,6 +148,8 @@ def test_every_method_gets_the_problem_duration(
     for variant in default_variants():
         if variant.method == "ocp":
             continue  # slow to plan; its options are checked below
+        if variant.method == "min_time":
+            continue  # its duration is the result (the shortest under its input bounds)
         options = variant_options(variant, problem)
         try:
             result = cf.plan(problem.start, problem.goal, method=variant.method, **options)
@@ -364,13 +376,117 @@ def test_warm_start_by_method_name() -> None:
 
 
 def test_heavy_dependencies_are_lazy() -> None:
-    # Importing the library, the campaign and the CLI must not import CasADi, Dask or tqdm.
+    # Importing the library, the campaign and the CLI must not import CasADi, Dask, tqdm or
+    # python-control.
     import subprocess
     import sys
 
     code = (
         "import sys, chainedform, chainedform.compare, chainedform.cli; "
-        "print(sorted(m for m in ('casadi', 'dask', 'distributed', 'tqdm') if m in sys.modules))"
+        "print(sorted(m for m in ('casadi', 'dask', 'distributed', 'tqdm', 'control') "
+        "if m in sys.modules))"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
+
+
+# --------------------------------------------------------------------------- refused up front
+def test_bad_variant_refused_before_the_campaign_starts(monkeypatch: pytest.MonkeyPatch) -> None:
+    import chainedform.compare as compare
+
+    def never(*args: object, **kwargs: object) -> None:
+        raise AssertionError("the campaign started")
+
+    monkeypatch.setattr(compare, "run_tasks", never)
+    problems = make_problems(1)
+    for text, match in [
+        ("ocp:n_intervals=abc", "'ocp:n_intervals=abc': n_intervals must be an integer"),
+        ("state_switching:sequence='bogus'", "unknown sequence 'bogus'"),
+        ("min_energy:n_coefficients=2", "n_coefficients must be between"),
+        ("control_ocp:n_points=2", "n_points must be an integer >= 3"),
+        ('control_ocp:warm_start="state_switching:switch_value=0"', "switch_value"),
+    ]:
+        with pytest.raises(ValueError, match=match):
+            run_campaign(problems, [text], progress=False)
+
+
+def test_cli_refuses_a_bad_option_value(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["compare", "--methods", "ocp:n_intervals=abc", "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "n_intervals" in err
+
+
+def test_variant_values_may_quote_commas() -> None:
+    text = "control_ocp:warm_start=\"state_switching:sequence='two_level',objective='energy'\""
+    v = parse_variant(text)
+    assert v.options == {"warm_start": "state_switching:sequence='two_level',objective='energy'"}
+    assert parse_variant("ocp:n_intervals=3").options == {"n_intervals": 3}
+    with pytest.raises(ValueError, match="baselines from other libraries: control_ocp"):
+        parse_variant("controll_ocp")
+
+
+# --------------------------------------------------------------------------- python-control
+needs_control = pytest.mark.skipif(
+    importlib.util.find_spec("control") is None,
+    reason="needs python-control: pip install 'chainedform[control]'",
+)
+
+
+@needs_control
+def test_control_ocp_from_its_default_guess_fails_and_is_counted() -> None:
+    # python-control's default initial guess (zero inputs) gives SLSQP a singular subproblem on
+    # this system: the run is a failure with python-control's own message, not an exception.
+    (rec,) = run_problem(paper_problem(), [parse_variant("control_ocp:n_points=7")])
+    assert rec.status == "failure"
+    assert rec.reason.startswith("SolverError: solve_ocp did not converge")
+
+
+@needs_control
+def test_control_ocp_warm_started_plan_is_its_linear_inputs() -> None:
+    import control as ct
+
+    from chainedform.compare import plan_variant
+    from chainedform.interop import to_control
+
+    variant = parse_variant("control_ocp:n_points=7,warm_start='min_energy'")
+    problem = paper_problem()
+    plan = plan_variant(variant, problem)
+    times = np.linspace(0.0, 4.0, 7)
+    assert len(plan.segments) == 6 and plan.breakpoints == pytest.approx(times, abs=1e-15)
+    # Inputs are linear between the time points: midpoints are the mean of the ends.
+    u = plan.inputs(times[:-1])
+    mid = plan.inputs(0.5 * (times[:-1] + times[1:]))
+    ends = np.vstack([u[1:], plan.segments[-1].inputs(np.array([plan.segments[-1].duration]))])
+    np.testing.assert_allclose(mid, 0.5 * (u + ends), rtol=1e-12, atol=1e-12)
+    # The exact flow of those inputs is what python-control's own simulator computes from the
+    # same (linearly interpolated) inputs, to its integrator's accuracy.
+    fine = np.union1d(np.linspace(0.0, 4.0, 401), times)  # every kink is a sample
+    resp = ct.input_output_response(
+        to_control(cf.SECOND_ORDER),
+        fine,
+        plan.inputs(fine).T,
+        plan.start,
+        solve_ivp_kwargs={"rtol": 1e-10, "atol": 1e-12, "max_step": 0.01},
+    )
+    np.testing.assert_allclose(resp.states[:, -1], plan.final_state, atol=1e-6)
+    # Its 7-point collocation misses the goal under the exact dynamics: the campaign says so.
+    (rec,) = run_problem(problem, [variant])
+    assert rec.status == "failure" and "misses the goal" in rec.reason
+    assert rec.energy == pytest.approx(plan.energy(), rel=1e-12)
+
+
+def test_missing_python_control_is_refused_up_front(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # Without the extra, asking for the python-control baseline stops before any work, with
+    # the install line (the CLI: one line, exit 2).
+    import chainedform.compare._baselines as baselines
+
+    def missing() -> None:
+        raise ImportError("control_ocp needs python-control; install it with: pip install x")
+
+    monkeypatch.setattr(baselines, "_control_problem", missing)
+    with pytest.raises(ImportError, match="needs python-control"):
+        run_campaign(make_problems(1), ["control_ocp"], progress=False)
+    assert main(["compare", "--methods", "control_ocp", "--no-progress"]) == 2
+    assert "needs python-control" in capsys.readouterr().err

@@ -23,7 +23,7 @@ GRID = [cf.ChainedForm(k, n) for k in (1, 2, 3) for n in (3, 4, 5, 6)]
 HAS_CASADI = importlib.util.find_spec("casadi") is not None
 
 #: Options that keep the slow baseline fast in this test (it is exact on every model).
-FAST_OPTIONS = {"ocp": {"total_duration": 4.0, "n_intervals": 12}}
+FAST_OPTIONS = {"ocp": {"total_duration": 4.0, "n_intervals": 12}, "min_time": {"max_input": 1.0}}
 
 #: Closed-form end state against the goal, relative to the problem's size: rounding only.
 EXACT_RTOL = 1e-9
