@@ -5,6 +5,7 @@ Importing this package registers the built-in methods.
 
 from . import holonomy as _holonomy  # noqa: F401  (registers the method)
 from . import min_energy as _min_energy  # noqa: F401  (registers the method)
+from . import min_time as _min_time  # noqa: F401  (registers the method)
 from . import murray_sastry as _murray_sastry  # noqa: F401  (registers the method)
 from . import ocp as _ocp  # noqa: F401  (registers the method; CasADi is lazy)
 from . import state_switching as _state_switching  # noqa: F401  (registers the method)
@@ -15,8 +16,10 @@ from ._registry import (
     available_methods,
     default_method,
     get_method,
+    methods,
     methods_supporting,
     plan,
+    plan_batch,
     register_method,
     register_planner,
 )
@@ -32,8 +35,10 @@ __all__ = [
     "available_methods",
     "default_method",
     "get_method",
+    "methods",
     "methods_supporting",
     "plan",
+    "plan_batch",
     "register_method",
     "register_planner",
 ]
