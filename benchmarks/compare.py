@@ -1,9 +1,13 @@
 """Comparison campaign: every registered planning method on the same seeded problems.
 
-``make bench`` runs a small campaign (the paper's example plus 30 random problems)
-and prints the table; outputs go to ``benchmarks/out/compare/``. With ``--docs``
-the script also writes ``docs/comparison.md`` and its figures
-(``docs/figures/comparison_*.png``); the docs were made with::
+Run alone, the script plans the paper's example plus 30 random problems and prints the
+table; outputs go to ``benchmarks/out/compare/``. A second, smaller campaign puts
+python-control's ``solve_ocp`` (from its default guess and warm-started) beside
+chainedform's planners and the CasADi/IPOPT baseline on the first ``--control-problems``
+random problems (skipped, with a note, without python-control: it takes seconds per
+problem). With ``--docs`` the script also writes ``docs/comparison.md``, its figures
+(``docs/figures/comparison_*.png``) and the side-by-side table of the page "chainedform and
+the tools you know" (``docs/snippets/tools_numbers.md``); ``make bench`` runs::
 
     .venv/bin/python benchmarks/compare.py --problems 1000 --docs
 """
@@ -11,8 +15,10 @@ the script also writes ``docs/comparison.md`` and its figures
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import math
 import shutil
+import statistics
 import sys
 import time
 from pathlib import Path
@@ -22,7 +28,19 @@ from chainedform.compare import CampaignResult, make_problems, run_campaign
 
 ROOT = Path(__file__).resolve().parent.parent
 DOC = ROOT / "docs" / "comparison.md"
+TOOLS = ROOT / "docs" / "snippets" / "tools_numbers.md"
 FIGURES = ROOT / "docs" / "figures"
+
+#: The side-by-side campaign: label in the tables -> method variant.
+TWO_LEVEL = "state_switching:sequence='two_level',objective='energy'"
+TOOLS_METHODS = {
+    "chainedform `min_energy`": "min_energy",
+    "chainedform `state_switching` (two levels, energy)": TWO_LEVEL,
+    "chainedform `state_switching` (the paper's steps)": "state_switching",
+    "CasADi + IPOPT (chainedform's `ocp`)": "ocp",
+    "python-control `solve_ocp`, default guess": "control_ocp",
+    "python-control `solve_ocp`, warm start": f'control_ocp:warm_start="{TWO_LEVEL}"',
+}
 
 
 def _worst_problem(result: CampaignResult, method: str) -> int | None:
@@ -64,6 +82,137 @@ def _methods_table(methods: tuple[str, ...]) -> list[str]:
         name = label.partition(":")[0]
         rows.append(f"| {label} | {cf.get_method(name).summary} |")
     return rows
+
+
+def _converged(reason: str) -> bool:
+    """A run whose library reported success (it may still miss the goal)."""
+    return reason == "" or reason.startswith("misses the goal")
+
+
+def tools_table(result: CampaignResult) -> list[str]:
+    """The side-by-side table: every tool on the same problems (computed, never typed)."""
+    labels = {v: k for k, v in TOOLS_METHODS.items()}
+    best = result.best_energy()
+    rows = [
+        "| tool | problems | converged | reaches the goal (1e-6) | median time [ms] | "
+        "median energy / best | paper's example: energy | median end error |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for method in result.methods:
+        runs = [r for r in result.records if r.method == method and r.status != "unsupported"]
+        conv = [r for r in runs if _converged(r.reason)]
+        ratios = [r.energy / best[r.problem] for r in conv if best[r.problem] > 0]
+        paper = [r for r in conv if r.kind == "paper"]
+        rows.append(
+            f"| {labels.get(method, method)} | {len(runs)} | {len(conv)} | "
+            f"{sum(r.status == 'ok' for r in runs)} | "
+            f"{_g(1e3 * _median([r.plan_time for r in conv]))} | {_g(_median(ratios))} | "
+            f"{_g(paper[0].energy) if paper else 'failed'} | "
+            f"{_e(_median([r.end_error for r in conv]))} |"
+        )
+    return rows
+
+
+def tools_failures(result: CampaignResult) -> list[str]:
+    """Failure reasons of the side-by-side campaign, most frequent first (missed goals merged)."""
+    labels = {v: k for k, v in TOOLS_METHODS.items()}
+    lines = []
+    for method in result.methods:
+        runs = [r for r in result.records if r.method == method and r.status == "failure"]
+        missed = [r.sim_end_error for r in runs if r.reason.startswith("misses the goal")]
+        counts: dict[str, int] = {}
+        for r in runs:
+            if not r.reason.startswith("misses the goal"):
+                counts[r.reason] = counts.get(r.reason, 0) + 1
+        name = labels.get(method, method)
+        for text, count in sorted(counts.items(), key=lambda kv: -kv[1]):
+            short = text if len(text) <= 120 else text[:117] + "..."
+            lines.append(f"- {name} ({count}x): {short}")
+        if missed:
+            lines.append(
+                f"- {name} ({len(missed)}x): misses the goal, simulated end error "
+                f"{min(missed):.1e} to {max(missed):.1e}"
+            )
+    return lines
+
+
+def _median(values: list[float]) -> float:
+    finite = [v for v in values if math.isfinite(v)]
+    return statistics.median(finite) if finite else math.nan
+
+
+def _g(v: float) -> str:
+    return "-" if not math.isfinite(v) else f"{v:.4g}"
+
+
+def _e(v: float) -> str:
+    return "-" if not math.isfinite(v) else f"{v:.1e}"
+
+
+def write_tools(tools: CampaignResult | None, main: CampaignResult, seconds: float) -> None:
+    """``docs/snippets/tools_numbers.md``: included by the page on the other tools."""
+    TOOLS.parent.mkdir(parents=True, exist_ok=True)
+    by = {s.method: s for s in main.summaries()}
+    text = ["<!-- generated by benchmarks/compare.py --docs; do not edit -->", ""]
+    if tools is None:
+        text += ["*python-control was not installed when these tables were made.*", ""]
+    else:
+        n = len(tools.problems)
+        s = tools.settings
+        text += [
+            f"The paper's example and {n - 1} random problems of the campaign (seed "
+            f"{s.get('seed')}, T = {s.get('duration')} s, moving starts included), every tool "
+            f"with the same duration; {s.get('scheduler')}, {s.get('machine')}, Python "
+            f"{s.get('python')}; wall time {seconds:.0f} s. *Converged*: the library reported "
+            "success; *reaches the goal*: the plan's end state, re-simulated, is within 1e-6 of "
+            "the goal; *end error*: `max abs(z(T) - goal)` of the plan under the exact "
+            "dynamics; energies are exact for the plan's inputs (python-control's inputs "
+            "linearly interpolated, as python-control simulates them), divided by the best "
+            "energy found for the problem. The paper's state switching refuses moving starts "
+            "(not counted).",
+            "",
+            *tools_table(tools),
+            "",
+            *tools_failures(tools),
+            "",
+        ]
+    me, ocp = by.get("min_energy"), by.get("ocp")
+    if me is not None and ocp is not None:
+        text += [
+            f"On the full campaign ({len(main.problems)} problems, [Comparison of the planning "
+            f"methods](comparison.md)): `min_energy` {me.ok}/{me.attempted} ok, median "
+            f"{1e3 * me.time_median:.3g} ms; CasADi + IPOPT {ocp.ok}/{ocp.attempted} ok, median "
+            f"{1e3 * ocp.time_median:.3g} ms.",
+            "",
+        ]
+    TOOLS.write_text("\n".join(text))
+
+
+def run_tools(args: argparse.Namespace) -> tuple[CampaignResult | None, float]:
+    """The side-by-side campaign (``None`` without python-control)."""
+    if args.control_problems <= 0:
+        return None, 0.0
+    if importlib.util.find_spec("control") is None:
+        print("python-control is not installed: the side-by-side with solve_ocp is skipped")
+        return None, 0.0
+    problems = make_problems(args.control_problems, seed=args.seed)
+    tic = time.perf_counter()
+    result = run_campaign(
+        problems,
+        list(TOOLS_METHODS.values()),
+        scheduler=args.scheduler,
+        progress=not args.no_progress,
+        settings={"seed": args.seed, "duration": 4.0, "moving_fraction": 0.25},
+    )
+    return result, time.perf_counter() - tic
+
+
+def _tools_section() -> list[str]:
+    return (
+        TOOLS.read_text().splitlines()[2:]
+        if TOOLS.exists()
+        else ["*not run: python-control was not installed.*"]
+    )
 
 
 def write_doc(result: CampaignResult, command: str, seconds: float) -> None:
@@ -138,7 +287,9 @@ def write_doc(result: CampaignResult, command: str, seconds: float) -> None:
         "[min_energy.md](min_energy.md)) is continuous in time, so it can beat the "
         "piecewise-constant OCP optimum slightly; its ratio is the test of its global search.",
         "- Holonomy extraction (`holonomy`) is a *reconstruction* from the abstract of Ito's "
-        "2019 paper (MATH.md section 7), not that paper's own algorithm; here with equal "
+        "2019 paper (the derivation is in the docstring of `chainedform.planners.holonomy` "
+        "and on the page [The mathematics](mathematics.md)), not that paper's own algorithm; "
+        "here with equal "
         "pieces (phases and cosine pairs) summing to T.",
         "- The paper's state switching (`state_switching`, sinusoidal rest-to-rest phases, "
         "equal phases summing to T) is the fastest to plan but spends far more energy: on the "
@@ -148,6 +299,17 @@ def write_doc(result: CampaignResult, command: str, seconds: float) -> None:
         "first).",
         "- Every accepted plan is confirmed by the simulator; the last column of the table "
         "is the largest simulated end error among ok runs.",
+        "",
+        "## python-control's solve_ocp on the same problems",
+        "",
+        "`control_ocp` is python-control's `control.optimal.solve_ocp` on the chained model "
+        "(`chainedform.interop.to_control`), called as its documentation shows: quadratic input "
+        "cost, the goal as a terminal constraint, 21 time points, its default transcription "
+        "(collocation) and optimiser (SLSQP), from its default initial guess (zero inputs) or "
+        "warm-started from the two-level state-switching plan. It takes seconds per problem, "
+        "so it runs on a subset of the problems, beside the other methods on the same subset:",
+        "",
+        *(_tools_section()),
         "",
         "## The optimal-control baseline",
         "",
@@ -161,16 +323,17 @@ def write_doc(result: CampaignResult, command: str, seconds: float) -> None:
         "The result is a plan of `PolynomialSegment.constant` segments that the simulator, "
         "the plots and the JSON format handle like any other.",
         "",
-        "```python",
+        '```python exec="on" source="above" result="text"',
         "import chainedform as cf",
         "",
-        'opt = cf.plan((3, 0.5, 1), (0, 0, 0), method="ocp", total_duration=4.0)  # 3.8710',
-        'fine = cf.plan((3, 0.5, 1), (0, 0, 0), method="ocp", total_duration=4.0,',
-        "               n_intervals=400)                                       # 3.8690",
-        'warm = cf.plan((3, 0.5, 1), (0, 0, 0), method="ocp", total_duration=4.0,',
-        "               warm_start=cf.paper_example())                        # 8.2185 (local)",
-        'fast = cf.plan((3, 0.5, 1), (0, 0, 0), method="ocp", objective="time",',
-        "               max_input=(5, 5))                                      # T = 1.62 s",
+        "a, b = (3, 0.5, 1), (0, 0, 0)",
+        'opt = cf.plan(a, b, method="ocp", total_duration=4.0)',
+        'fine = cf.plan(a, b, method="ocp", total_duration=4.0, n_intervals=400)',
+        'warm = cf.plan(a, b, method="ocp", total_duration=4.0, warm_start=cf.paper_example())',
+        'fast = cf.plan(a, b, method="ocp", objective="time", max_input=(5, 5))',
+        'print(f"N = 100: energy {opt.energy():.4f}; N = 400: {fine.energy():.4f}")',
+        'print(f"from the paper\'s plan: {warm.energy():.4f} (a local minimum)")',
+        'print(f"minimum time with |u| <= 5: T = {fast.duration:.2f} s")',
         "```",
         "",
         'Options: `total_duration` (required for `objective="energy"`, the initial guess for '
@@ -190,13 +353,25 @@ def write_doc(result: CampaignResult, command: str, seconds: float) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--problems", type=int, default=30)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--methods", nargs="+", default=None)
-    parser.add_argument("--scheduler", default=None)
-    parser.add_argument("--out", default=str(ROOT / "benchmarks" / "out" / "compare"))
-    parser.add_argument("--docs", action="store_true", help="write docs/comparison.md + figures")
-    parser.add_argument("--no-progress", action="store_true")
+    parser.add_argument("--problems", type=int, default=30, help="random problems (30)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the problems (0)")
+    parser.add_argument(
+        "--methods", nargs="+", default=None, help="method variants (default: every method)"
+    )
+    parser.add_argument(
+        "--control-problems",
+        type=int,
+        default=30,
+        help="random problems of the side-by-side with python-control (30; 0 skips it)",
+    )
+    parser.add_argument("--scheduler", default=None, help="address of a Dask scheduler")
+    parser.add_argument(
+        "--out", default=str(ROOT / "benchmarks" / "out" / "compare"), help="output directory"
+    )
+    parser.add_argument(
+        "--docs", action="store_true", help="write docs/comparison.md, its figures and tables"
+    )
+    parser.add_argument("--no-progress", action="store_true", help="hide the progress bars")
     args = parser.parse_args(argv)
     problems = make_problems(args.problems, seed=args.seed)
     tic = time.perf_counter()
@@ -215,7 +390,14 @@ def main(argv: list[str] | None = None) -> int:
     print()
     print("\n".join(_findings(result)))
     print(f"\ncampaign wall time {seconds:.1f} s; outputs in {args.out}")
+    tools, tools_seconds = run_tools(args)
+    if tools is not None:
+        print()
+        print("\n".join(tools_table(tools)))
+        print("\n".join(tools_failures(tools)))
+        print(f"\nside-by-side wall time {tools_seconds:.1f} s")
     if args.docs:
+        write_tools(tools, result, tools_seconds)
         FIGURES.mkdir(parents=True, exist_ok=True)
         shutil.copy(paths["energy_ratio"], FIGURES / "comparison_energy_ratio.png")
         shutil.copy(paths["time_vs_ratio"], FIGURES / "comparison_time_vs_ratio.png")

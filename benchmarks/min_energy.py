@@ -5,8 +5,8 @@ of ``method="min_energy"`` (K = 8) with the optimal-control baseline
 ``method="ocp"`` (multiple shooting, N = 400 piecewise-constant intervals, IPOPT),
 taking for the reference the better of a cold IPOPT start and IPOPT warm-started
 from the polynomial plan; reports the planning time (median, p95) and failures.
-Targets: energy within 1.01x of IPOPT on the paper's example and on
->= 99 % of 1,000 random problems, median planning time < 1 ms, no failures.
+Targets: energy within 1.001x of IPOPT on every problem, median planning time <= 0.5 ms
+and p95 <= 1.5 ms, no failures, >= 2,000 problems/s in a batch of 10,000.
 
 Random problems: ``xi1, xi3`` uniform in [-3, 3], ``xi2`` in [-1, 1], ``T`` in
 [2, 6] s; every fourth start moves (velocities uniform in [-0.5, 0.5]); goals
@@ -17,9 +17,17 @@ A second table covers the other models the method declares (orders 1 to 3, lengt
 end error on ``--model-problems`` seeded problems per model (positions uniform in
 [-1, 1], T = 4 s, every other start moving for orders >= 2).
 
+The comparison campaign's problems (``chainedform.compare.make_problems``: the paper's
+example and random problems, T = 4 s, a quarter with moving starts) come first, then the
+random problems above. Every plan reports its dual lower bound and relative gap; the table
+gives the certified share (gap < 1e-9) and the gap quantiles. IPOPT's planning time (cold
+start) is measured in the same run, problem by problem. A last row plans ``--batch``
+campaign problems in one vectorised call (problems per second).
+
 Run: ``python benchmarks/min_energy.py [--problems 1000] [--ipopt-problems 1000]
-[--model-problems 30] [--seed 0] [--out docs/min_energy_benchmark.md]`` (``make bench``
-runs every benchmark; ``CHAINEDFORM_BENCH_QUICK=1`` uses 100 problems, 5 per model).
+[--campaign 200] [--batch 10000] [--model-problems 30] [--seed 0] [--out FILE]``
+(``make bench`` runs every benchmark; ``CHAINEDFORM_BENCH_QUICK=1`` uses 100 problems,
+5 per model).
 """
 
 from __future__ import annotations
@@ -55,11 +63,42 @@ def make_problems(n: int, seed: int) -> list[tuple[np.ndarray, np.ndarray, float
 
 
 def _ipopt(z0: np.ndarray, zf: np.ndarray, T: float, warm: cf.Plan | None) -> float:
+    return _ipopt_timed(z0, zf, T, warm)[0]
+
+
+def _ipopt_timed(
+    z0: np.ndarray, zf: np.ndarray, T: float, warm: cf.Plan | None
+) -> tuple[float, float]:
+    """IPOPT's energy (inf on failure) and its planning time in s."""
+    t0 = time.perf_counter()
     try:
         p = cf.plan(z0, zf, method="ocp", total_duration=T, n_intervals=400, warm_start=warm)
     except SolverError:
-        return float("inf")
-    return float(p.energy())
+        return float("inf"), time.perf_counter() - t0
+    return float(p.energy()), time.perf_counter() - t0
+
+
+def campaign_problems(n: int, seed: int) -> list[tuple[np.ndarray, np.ndarray, float]]:
+    """The comparison campaign's problems (the paper's example first)."""
+    from chainedform.compare import make_problems as campaign
+
+    return [(p.start, p.goal, p.duration) for p in campaign(n, seed=seed)]
+
+
+def batch_rate(n: int, seed: int) -> tuple[float, float]:
+    """Problems per second of one batch call on ``n`` campaign problems, and the largest
+    relative energy difference to the scalar plans of the first 20."""
+    probs = campaign_problems(n, seed + 1)[1:]
+    z0 = np.array([p[0] for p in probs])
+    zf = np.array([p[1] for p in probs])
+    t0 = time.perf_counter()
+    batch = cf.plan(z0, zf, method="min_energy")
+    dt = time.perf_counter() - t0
+    diff = max(
+        abs(batch[i].meta["energy"] / cf.plan(z0[i], zf[i], method="min_energy").meta["energy"] - 1)
+        for i in range(min(20, len(probs)))
+    )
+    return len(probs) / dt, diff
 
 
 def model_rows(n_problems: int, seed: int) -> list[str]:
@@ -106,11 +145,13 @@ def main() -> None:
     parser.add_argument("--problems", type=int, default=100 if quick else 1000)
     parser.add_argument("--ipopt-problems", type=int, default=100 if quick else 1000)
     parser.add_argument("--model-problems", type=int, default=5 if quick else 30)
+    parser.add_argument("--campaign", type=int, default=50 if quick else 200)
+    parser.add_argument("--batch", type=int, default=1000 if quick else 10000)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=None, help="also write the table here")
     args = parser.parse_args()
 
-    problems = make_problems(args.problems, args.seed)
+    problems = campaign_problems(args.campaign, args.seed) + make_problems(args.problems, args.seed)
     cf.plan((3.0, 0.5, 1.0), (0.0, 0.0, 0.0), method="min_energy")  # warm the caches
     times, plans, failures = [], [], []
     for z0, zf, T in problems:
@@ -134,13 +175,14 @@ def main() -> None:
     paper_warm = _ipopt(np.array([3.0, 0.5, 1, 0, 0, 0]), np.zeros(6), 4.0, paper)
     paper_ref = min(paper_cold, paper_warm)
 
-    ratios, cold_ratios = [], []
+    ratios, cold_ratios, ipopt_times = [], [], []
     n_ipopt = min(args.ipopt_problems, len(problems))
     t_ipopt = time.perf_counter()
     for k in range(n_ipopt):
         z0, zf, T = problems[k]
         p = plans[k]
-        cold = _ipopt(z0, zf, T, None)
+        cold, t_cold = _ipopt_timed(z0, zf, T, None)
+        ipopt_times.append(t_cold)
         warm = _ipopt(z0, zf, T, p) if p is not None else float("inf")
         ref = min(cold, warm)
         if p is not None and np.isfinite(ref):
@@ -159,6 +201,10 @@ def main() -> None:
         return f"{statistics.median(ms[sel]):.2f} ms / {np.percentile(ms[sel], 95):.2f} ms"
 
     within = float(np.mean(r <= 1.01)) if r.size else float("nan")
+    within_tight = float(np.mean(r <= 1.001)) if r.size else float("nan")
+    gaps = np.array([p.meta["gap"] for p in plans if p is not None])
+    ipopt_ms = np.array(ipopt_times) * 1e3
+    rate, batch_diff = batch_rate(args.batch, args.seed)
     lines = [
         f"# Minimum-energy planner benchmark (seed {args.seed})",
         "",
@@ -174,6 +220,7 @@ def main() -> None:
         f"| paper example ratio to the published 3.869 | {paper.energy() / PAPER_IPOPT:.6f} | |",
         f"| random problems with an IPOPT reference | {r.size} of {n_ipopt} | |",
         f"| share with ratio <= 1.01 | {100 * within:.1f} % | >= 99 % |",
+        f"| share with ratio <= 1.001 | {100 * within_tight:.1f} % | 100 % |",
         f"| ratio median / max / min | {np.median(r):.6f} / {r.max():.6f} / {r.min():.6f} | |"
         if r.size
         else "| ratio | n/a | |",
@@ -182,14 +229,29 @@ def main() -> None:
         if cold_ratios
         else "| cold IPOPT | n/a | |",
         f"| planning time median / p95 ({len(ms)} problems) | "
-        f"{statistics.median(ms):.2f} ms / {np.percentile(ms, 95):.2f} ms | median < 1 ms |",
+        f"{statistics.median(ms):.2f} ms / {np.percentile(ms, 95):.2f} ms | "
+        f"<= 0.5 ms / <= 1.5 ms |",
         f"| solved in stage 1 (certified from the dual-angle starts) | "
         f"{np.count_nonzero(stage == 1)} | |",
-        f"| solved in stage 2 (full start set) / 3 (fallback grid) | "
+        f"| solved in stage 2 (main search) / 3 (fallback start sets) | "
         f"{np.count_nonzero(stage == 2)} / {np.count_nonzero(stage == 3)} | |",
         f"| certified global minimum (H(lam) >= 0), any stage | {np.count_nonzero(certified)} | |",
         f"| planning time median / p95, stage 1 | {_times(stage == 1)} | |",
         f"| planning time median / p95, stage 2 | {_times(stage >= 2)} | |",
+        f"| IPOPT (cold, N = 400) planning time median / p95 ({ipopt_ms.size} problems) | "
+        f"{np.median(ipopt_ms):.1f} ms / {np.percentile(ipopt_ms, 95):.1f} ms | |"
+        if ipopt_ms.size
+        else "| IPOPT time | n/a | |",
+        f"| median time ratio IPOPT / min_energy (same problems) | "
+        f"{np.median(ipopt_ms) / statistics.median(ms[:n_ipopt]):.0f} x | |"
+        if ipopt_ms.size
+        else "| time ratio | n/a | |",
+        f"| certified (gap < 1e-9) | {100 * float(np.mean(gaps < 1e-9)):.1f} % | |",
+        "| gap quantiles 50 / 75 / 90 / 99 / max % | "
+        + " / ".join(f"{100 * q:.2f}" for q in np.quantile(gaps, [0.5, 0.75, 0.9, 0.99, 1.0]))
+        + " | |",
+        f"| batch of {args.batch} campaign problems (one call) | {rate:.0f} problems/s "
+        f"(energies equal to the scalar plans to {batch_diff:.1e}) | >= 2000 /s |",
         f"| failures (SolverError) | {len(failures)} | 0 |",
         f"| max end error, closed form | {max(end_errors):.2e} | |",
         f"| max end error, simulated (first {len(sim_errors)}) | {max(sim_errors):.2e} | |",

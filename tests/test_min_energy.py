@@ -14,7 +14,7 @@ from scipy.integrate import quad
 
 import chainedform as cf
 from chainedform.errors import SolverError
-from chainedform.planners import min_energy as me_module
+from chainedform.planners import _min_energy_length3 as l3_module
 from chainedform.planners._bilinear import (
     CERTIFICATE_TOL,
     certificate_margin,
@@ -224,32 +224,47 @@ def test_bad_states_are_rejected():
 
 
 def test_failed_solve_raises_solver_error(monkeypatch):
-    monkeypatch.setattr(me_module, "solve_kkt", lambda *args, **kwargs: None)
-    with pytest.raises(SolverError, match="converged from none"):
+    original = l3_module.newton_rows
+
+    def no_steps(*args, **kwargs):  # every start stays where it is: nothing converges
+        kwargs["max_iter"] = 0
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(l3_module, "newton_rows", no_steps)
+    with pytest.raises(SolverError, match="converged from no start"):
         cf.plan(PAPER_START, (0, 0, 0), method="min_energy")
+    with pytest.raises(SolverError, match="converged from no start"):
+        cf.plan([PAPER_START, (1, 0, 0)], (0, 0, 0), method="min_energy")
 
 
 def _best_state_switching_energy(start, goal, T: float) -> float:
+    """The least energy of the state-switching plans that plan this problem (``inf`` if none
+    does: that planner may refuse a problem whose levels floating point cannot honour)."""
     energies = []
-    paper = cf.plan(start, goal, method="state_switching", phase_duration=1.0)
-    n = len(paper.segments)
+
+    def attempt(**options):
+        try:
+            return cf.plan(start, goal, method="state_switching", **options)
+        except (SolverError, cf.InfeasibleError):
+            return None
+
+    paper = attempt(phase_duration=1.0)
+    n = 0 if paper is None else len(paper.segments)
+    if paper is not None and not n:
+        return 0.0
     if n:
-        scaled = cf.plan(start, goal, method="state_switching", phase_duration=T / n)
-        energies.append(scaled.energy())
+        scaled = attempt(phase_duration=T / n)
+        if scaled is not None:
+            energies.append(scaled.energy())
     options = cf.get_method("state_switching").options
     if {"sequence", "objective", "total_duration"} <= options:
         for profile in ("sinusoid", "min_energy"):
-            optimised = cf.plan(
-                start,
-                goal,
-                method="state_switching",
-                sequence="two_level",
-                objective="energy",
-                total_duration=T,
-                profile=profile,
+            optimised = attempt(
+                sequence="two_level", objective="energy", total_duration=T, profile=profile
             )
-            energies.append(optimised.energy())
-    return min(energies) if energies else 0.0
+            if optimised is not None:
+                energies.append(optimised.energy())
+    return min(energies) if energies else float("inf")
 
 
 coordinate = st.floats(-3.0, 3.0, allow_nan=False)
@@ -395,7 +410,7 @@ def test_failed_certification_falls_back_to_the_full_search(monkeypatch):
         cf.plan(z0, zf, method="min_energy", total_duration=T)
         for z0, zf, T in _random_problems(8, 2)
     ]
-    monkeypatch.setattr(me_module, "CERTIFY_ITERATIONS", 0)
+    monkeypatch.setattr(l3_module, "CERTIFY_ITERATIONS", 0)
     for p, (z0, zf, T) in zip(fast, _random_problems(8, 2), strict=True):
         q = cf.plan(z0, zf, method="min_energy", total_duration=T)
         assert q.meta["search_stage"] == 2

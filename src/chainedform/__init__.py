@@ -16,7 +16,8 @@ Array convention everywhere: states have shape ``(..., n_states)`` with
 ``(n_times, n_states)``; batches add a leading dimension ``N``.
 """
 
-from importlib.metadata import PackageNotFoundError, version
+from importlib import import_module
+from typing import TYPE_CHECKING, Any
 
 from .batch import BatchPlan
 from .errors import ChartError, InfeasibleError, NotAtRestError, PlanFormatError, SolverError
@@ -31,14 +32,16 @@ from .planners import (
     PlannerSpec,
     available_methods,
     get_method,
+    methods,
     methods_supporting,
     plan,
+    plan_batch,
     register_method,
     register_planner,
 )
 from .plans import Plan
-from .plotting import plot_path, plot_time_series
 from .polynomial import PolynomialSegment
+from .polynomial_batch import PolynomialBatchPlan
 from .problem import Problem
 from .profiles import (
     BangBang,
@@ -53,21 +56,59 @@ from .profiles import (
 )
 from .segments import Phase, Segment, register_segment_kind
 from .simulate import SimulationResult, simulate
-from .vehicles import (
-    PVTOL,
-    Hovercraft,
-    KinematicCar,
-    PPRArm,
-    Unicycle,
-    VehicleTrajectory,
-    plan_vehicle,
-    simulate_vehicle,
-)
 
-try:
-    __version__ = version("chainedform")
-except PackageNotFoundError:  # pragma: no cover - running from a source tree
-    __version__ = "0.0.0"
+if TYPE_CHECKING:  # loaded on first use (see __getattr__): they pull in matplotlib and scipy
+    __version__: str
+    from .plotting import plot_path, plot_time_series
+    from .vehicles import (
+        PVTOL,
+        Hovercraft,
+        KinematicCar,
+        PPRArm,
+        Unicycle,
+        VehicleTrajectory,
+        plan_vehicle,
+        simulate_vehicle,
+    )
+
+# Public names whose modules import matplotlib or scipy.optimize: imported on first access,
+# so that ``import chainedform`` stays light.
+_LAZY = {
+    "plot_path": "plotting",
+    "plot_time_series": "plotting",
+    "PVTOL": "vehicles",
+    "Hovercraft": "vehicles",
+    "KinematicCar": "vehicles",
+    "PPRArm": "vehicles",
+    "Unicycle": "vehicles",
+    "VehicleTrajectory": "vehicles",
+    "plan_vehicle": "vehicles",
+    "simulate_vehicle": "vehicles",
+}
+
+
+def __getattr__(name: str) -> Any:
+    """Import the module of a lazily loaded public name on first access (PEP 562)."""
+    if name == "__version__":
+        from importlib.metadata import PackageNotFoundError, version
+
+        try:
+            found = version("chainedform")
+        except PackageNotFoundError:  # pragma: no cover - running from a source tree
+            found = "0.0.0"
+        globals()[name] = found
+        return found
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'chainedform' has no attribute {name!r}")
+    value = getattr(import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY) | {"__version__"})
+
 
 __all__ = [
     "PVTOL",
@@ -91,6 +132,7 @@ __all__ = [
     "Plan",
     "PlanFormatError",
     "PlannerSpec",
+    "PolynomialBatchPlan",
     "PolynomialSegment",
     "Problem",
     "Profile",
@@ -107,10 +149,12 @@ __all__ = [
     "get_method",
     "get_profile",
     "load_plan",
+    "methods",
     "methods_supporting",
     "min_duration",
     "paper_example",
     "plan",
+    "plan_batch",
     "plan_from_dict",
     "plan_to_dict",
     "plan_vehicle",

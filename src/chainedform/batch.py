@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ._equality import fields_equal
 from ._validation import FloatArray, as_float_array
 from .model import SECOND_ORDER, ChainedForm
 from .plans import TIME_RTOL, Plan
@@ -152,6 +153,17 @@ class BatchPlan:
     def step_durations(self) -> FloatArray:
         """Duration of each step in each problem (0 for dropped steps), shape ``(N, P)``."""
         return np.where(self.displacements != 0.0, self.durations, 0.0)
+
+    def __eq__(self, other: object) -> bool:
+        """Structural equality: same model, pattern (inputs and profiles), starts,
+        displacements and durations (arrays by shape and value), ``meta`` and ``status``."""
+        if not isinstance(other, BatchPlan):
+            return NotImplemented
+        return fields_equal(self, other)
+
+    def __hash__(self) -> int:
+        # Of the pattern only (the arrays may be large): equal batches hash equal.
+        return hash((self.model, self.moving, self.profiles, self.displacements.shape))
 
     def __len__(self) -> int:
         return int(self.displacements.shape[0])

@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from . import _quasipoly as qp
+from ._equality import fields_equal, fields_hash
 from ._flow import InputPiece
 from ._validation import FloatArray, as_float_array, finite_float, positive_float
 from .errors import PlanFormatError
@@ -87,6 +88,13 @@ class FourierSegment(SegmentBase):
         u1, u2 = (float(v) for v in np.asarray(u, dtype=np.float64).reshape(2))
         zero = np.zeros(1)
         return cls(start, duration, np.array([u1]), zero, np.array([u2]), zero)
+
+    def __eq__(self, other: object) -> bool:
+        # The coefficient arrays compare by shape and value (dataclass equality cannot).
+        return fields_equal(self, other)
+
+    def __hash__(self) -> int:
+        return fields_hash(self)
 
     @property
     def kind(self) -> str:

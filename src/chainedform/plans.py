@@ -24,6 +24,7 @@ from typing import TYPE_CHECKING, Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ._equality import closeness, plans_agree, same_value
 from ._schema import PLAN_FORMAT, PLAN_VERSION, jsonable
 from ._validation import FloatArray, as_float_array
 from .model import SECOND_ORDER, ChainedForm
@@ -160,6 +161,46 @@ class Plan:
     def _record_status(self, status: dict[str, Any]) -> None:
         """Record the planner's verification (once, before the plan is returned)."""
         object.__setattr__(self, "status", status)
+
+    # ----------------------------------------------------------------- equality
+    def __eq__(self, other: object) -> bool:
+        """Structural equality: same model, start, segments, ``t0``, ``meta`` and ``status``.
+
+        A plan read back from its file (:func:`~chainedform.load_plan`) equals the plan
+        saved. Arrays compare by shape and value; ``meta`` and ``status`` compare as they
+        are written to files (tuples as lists, numpy numbers as numbers; no metadata
+        equals empty metadata). Use :meth:`allclose` to allow rounding differences.
+        """
+        if not isinstance(other, Plan):
+            return NotImplemented
+        return self is other or plans_agree(self, other, same_value)
+
+    def __hash__(self) -> int:
+        # Of the structure only (``meta`` and ``status`` are dicts): equal plans hash equal.
+        return hash((self.model, self.t0, len(self.segments), tuple(self.start.tolist())))
+
+    def allclose(self, other: Plan, *, rtol: float = 1e-12, atol: float = 0.0) -> bool:
+        """Whether ``other`` has the same structure as this plan with every number close.
+
+        Same model, segment kinds and coefficient shapes, the same integers and strings
+        in ``meta`` and ``status``; floats (times, start, coefficients, metadata) agree
+        to ``abs(a - b) <= atol + rtol * max(abs(a), abs(b))``.
+
+        Parameters
+        ----------
+        other : Plan
+        rtol : float, default 1e-12
+            Relative tolerance (dimensionless).
+        atol : float, default 0.0
+            Absolute tolerance (in the units of each number compared).
+
+        Returns
+        -------
+        bool
+        """
+        if not isinstance(other, Plan):
+            raise TypeError(f"other must be a chainedform.Plan, got {type(other).__name__}")
+        return plans_agree(self, other, closeness(rtol, atol))
 
     # ----------------------------------------------------------------- structure
     def __len__(self) -> int:

@@ -14,6 +14,7 @@ from matplotlib.artist import Artist
 from matplotlib.axes import Axes
 from matplotlib.collections import LineCollection
 
+from ._runs import segment_runs
 from .model import ChainedForm
 from .plans import Plan
 
@@ -40,14 +41,10 @@ def _check_plan(plan: object, where: str) -> None:
         )
 
 
-def _phase_label(plan: Plan, k: int) -> str:
-    return f"{k + 1}: {plan.segments[k].describe()}"
-
-
 def plot_time_series(
     plan: Plan, axes: Sequence[Axes] | np.ndarray | None = None, *, n: int = 801
 ) -> dict[str, Any]:
-    """Plot every state and ``u1, u2`` against time with switching times marked.
+    """Plot every state and ``u1, u2`` against time with the phases marked and numbered.
 
     Parameters
     ----------
@@ -63,7 +60,9 @@ def plot_time_series(
     -------
     dict
         ``"figure"``, ``"axes"`` (n_states + 2 Axes), ``"lines"`` (n_states + 2 Line2D),
-        ``"switches"`` (vertical lines) and ``"labels"`` (phase texts).
+        ``"switches"`` (vertical lines), ``"bands"`` (shaded spans of grouped pieces) and
+        ``"labels"`` (phase texts). Consecutive polynomial pieces (an optimal-control
+        plan's grid) are one phase, shaded and labelled ``"u (N pieces)"``.
     """
     _check_plan(plan, "plot_time_series")
     model = plan.model
@@ -105,20 +104,25 @@ def plot_time_series(
         ax.set_ylabel(state_label(model, i) if i < n_states else _INPUT_LABELS[i - n_states])
         ax.grid(True, alpha=0.3)
         lines.append(line)
+    runs = segment_runs(plan.segments)
     switches: list[Artist] = []
+    bands: list[Artist] = []
     for ax in ax_list:
-        for tb in plan.breakpoints[1:-1]:
-            switches.append(ax.axvline(tb, color="0.5", lw=0.8, ls="--"))
+        for run in runs[1:]:
+            switches.append(ax.axvline(run.start, color="0.5", lw=0.8, ls="--"))
+        for run in runs:
+            if run.count > 1:  # the pieces of an optimal-control grid: one shaded band
+                bands.append(ax.axvspan(run.start, run.end, color="C0", alpha=0.06, lw=0))
     labels: list[Artist] = []
     top_axes = [ax_list[d * length] for d in range(order)]
-    for k, seg in enumerate(plan.segments):
-        mid = seg.start + 0.5 * seg.duration
+    for i, run in enumerate(runs):
+        mid = run.start + 0.5 * run.duration
         for ax in top_axes:
             labels.append(
                 ax.text(
                     mid,
                     1.02,
-                    _phase_label(plan, k),
+                    f"{i + 1}: {run.label}",
                     transform=ax.get_xaxis_transform(),
                     ha="center",
                     va="bottom",
@@ -129,7 +133,14 @@ def plot_time_series(
     bottom = ax_list[-2:] if order > 1 else [ax_list[length - 1], *ax_list[-2:]]
     for ax in bottom:
         ax.set_xlabel("time t [s]")
-    return {"figure": fig, "axes": ax_list, "lines": lines, "switches": switches, "labels": labels}
+    return {
+        "figure": fig,
+        "axes": ax_list,
+        "lines": lines,
+        "switches": switches,
+        "bands": bands,
+        "labels": labels,
+    }
 
 
 def plot_path(
@@ -140,7 +151,7 @@ def plot_path(
     cmap: str = "viridis",
     colorbar: bool = True,
 ) -> dict[str, Any]:
-    """Plot the ``(xi1, xi3)`` path coloured by ``xi2`` (of any chained form).
+    """Plot the ``(xi1, xi3)`` path coloured by ``xi2`` (of any chained form), phases numbered.
 
     Parameters
     ----------
@@ -157,8 +168,11 @@ def plot_path(
     Returns
     -------
     dict
-        ``"axes"``, ``"path"`` (LineCollection), ``"start"``, ``"goal"`` (markers),
-        ``"switches"`` (markers at switching times), ``"colorbar"`` (or None).
+        ``"axes"``, ``"path"`` (LineCollection), ``"start"``, ``"goal"`` (markers, labelled
+        ``start`` and ``goal``, or ``end`` for a plan without a goal in its ``meta``),
+        ``"switches"`` (markers where one phase ends and the next begins), ``"numbers"``
+        (each phase's number at its midpoint), ``"annotations"`` (the start and goal
+        texts), ``"colorbar"`` (or None). Consecutive polynomial pieces are one phase.
     """
     _check_plan(plan, "plot_path")
     from matplotlib.axes import Axes as _Axes
@@ -176,13 +190,38 @@ def plot_path(
     coll.set_array(0.5 * (z[:-1, 1] + z[1:, 1]))
     ax.add_collection(coll)
     ax.autoscale_view()
-    (start,) = ax.plot(*points[0], "o", color="k", label="start")
-    (goal,) = ax.plot(*points[-1], "*", color="C3", ms=12, label="end")
-    zb = plan.boundary_states[1:-1]
-    (switches,) = ax.plot(zb[:, 0], zb[:, 2], "s", mfc="none", color="0.3", ms=6, label="switch")
+    runs = segment_runs(plan.segments)
+    zb = plan.boundary_states[[run.first for run in runs[1:]]].reshape(-1, plan.model.n_states)
+    # The start on top of a switch marker that shares its (xi1, xi3) (a first u2 phase).
+    (start,) = ax.plot(*points[0], "o", color="k", ms=6, zorder=4, label="start")
+    goal_word = "goal" if (plan.meta or {}).get("goal") is not None else "end"
+    (goal,) = ax.plot(*points[-1], "*", color="C3", ms=12, zorder=4, label=goal_word)
+    (switches,) = ax.plot(
+        zb[:, 0], zb[:, 2], "s", mfc="none", color="0.3", ms=7, zorder=3, label="switch"
+    )
+    notes = [
+        ax.annotate(word, xy, xytext=(6, 6), textcoords="offset points", fontsize=8, zorder=5)
+        for word, xy in (("start", points[0]), (goal_word, points[-1]))
+    ]
+    numbers = []
+    for i, run in enumerate(runs):
+        zm = plan.states(run.start + 0.5 * run.duration)
+        numbers.append(
+            ax.annotate(
+                str(i + 1),
+                (zm[0], zm[2]),
+                xytext=(8, -11),  # beside the path: a phase that stays put keeps its marker
+                textcoords="offset points",
+                ha="center",
+                va="center",
+                fontsize=7,
+                zorder=5,
+                bbox={"boxstyle": "circle,pad=0.2", "fc": "white", "ec": "0.5", "lw": 0.6},
+            )
+        )
     ax.set_xlabel(r"$\xi_1$")
     ax.set_ylabel(r"$\xi_3$")
-    ax.legend(loc="best", fontsize=8)
+    ax.legend(loc="best", fontsize=8, framealpha=0.8)
     ax.grid(True, alpha=0.3)
     cbar = ax.figure.colorbar(coll, ax=ax, label=r"$\xi_2$") if colorbar else None
     return {
@@ -191,5 +230,7 @@ def plot_path(
         "start": start,
         "goal": goal,
         "switches": switches,
+        "numbers": numbers,
+        "annotations": notes,
         "colorbar": cbar,
     }

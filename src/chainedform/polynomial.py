@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from . import _quasipoly as qp
+from ._equality import fields_equal, fields_hash
 from ._flow import InputPiece
 from ._validation import FloatArray, as_float_array, finite_float, positive_float
 from .errors import PlanFormatError
@@ -63,6 +64,13 @@ class PolynomialSegment(SegmentBase):
             c = c.copy()
             c.setflags(write=False)
             object.__setattr__(self, name, c)
+
+    def __eq__(self, other: object) -> bool:
+        # The coefficient arrays compare by shape and value (dataclass equality cannot).
+        return fields_equal(self, other)
+
+    def __hash__(self) -> int:
+        return fields_hash(self)
 
     @property
     def kind(self) -> str:

@@ -13,7 +13,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.integrate import solve_ivp
 
 from ._validation import FloatArray, as_float_array, positive_float
 from .errors import SolverError
@@ -114,6 +113,8 @@ def simulate(
     ValueError, TypeError
         For bad arguments (non-finite, wrong shapes, missing ``z0`` or ``t_span``).
     """
+    from scipy.integrate import solve_ivp
+
     rtol = positive_float(rtol, "rtol")
     atol = positive_float(atol, "atol")
     if isinstance(source, Plan):

@@ -17,12 +17,21 @@ from collections.abc import Sequence
 import numpy as np
 
 from ..errors import SolverError
-from . import _compare, _plan, _reproduce, _robustness, _simulate, _track, _vehicle
+from . import (
+    _compare,
+    _methods,
+    _plan,
+    _reproduce,
+    _robustness,
+    _simulate,
+    _track,
+    _vehicle,
+)
 from ._common import in_flag_names
 
 __all__ = ["main"]
 
-_SUBCOMMANDS = [_reproduce, _plan, _simulate, _compare, _vehicle, _track, _robustness]
+_SUBCOMMANDS = [_reproduce, _plan, _methods, _simulate, _compare, _vehicle, _track, _robustness]
 
 # Options that take comma-separated numbers; "--start -1,2,3" would otherwise be
 # read by argparse as an unknown option "-1,2,3".

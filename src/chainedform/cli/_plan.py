@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import re
 from typing import Any
 
 import numpy as np
@@ -151,13 +152,25 @@ def planner_options(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def phase_rows(plan: Any) -> list[tuple[object, ...]]:
-    """Rows (step, input, start, duration, displacement, amplitude) of a plan's segments."""
+    """Rows (step, input, start, duration, displacement, amplitude) of a plan's segments.
+
+    Consecutive polynomial pieces (an optimal-control plan's grid) are one row, its step
+    the range of pieces (``"1-100"``) and its input ``"u (100 pieces)"``.
+    """
+    from .._runs import segment_runs
+
     rows: list[tuple[object, ...]] = []
-    for k, seg in enumerate(plan.segments, start=1):
+    for run in segment_runs(plan.segments):
+        seg = plan.segments[run.first]
+        if run.count > 1:
+            rows.append(
+                (f"{run.first + 1}-{run.stop}", run.label, run.start, run.duration, "-", "-")
+            )
+            continue
         moving = getattr(seg, "input", None)
         rows.append(
             (
-                k,
+                run.first + 1,
                 f"u{moving}" if moving is not None else seg.kind,
                 float(seg.start),
                 float(seg.duration),
@@ -186,7 +199,11 @@ def run(args: argparse.Namespace) -> int:
     options = planner_options(args)
     if not model.is_paper:
         options["model"] = model
-    plan = make_plan(start, goal, method=method, **options)
+    try:
+        plan = make_plan(start, goal, method=method, **options)
+    except (ValueError, TypeError) as exc:
+        _name_option_flags(exc, [name for name, _ in args.option])
+        raise
     headers = ("step", "input", "start [s]", "duration [s]", "displacement", "amplitude")
     print(format_table(headers, phase_rows(plan)))
     if not model.is_paper:
@@ -200,10 +217,9 @@ def run(args: argparse.Namespace) -> int:
     meta = plan.meta or {}
     if "levels" in meta:
         levels = ", ".join(f"{float(v):.10g}" for v in np.ravel(meta["levels"]))
-        print(
-            f"sequence {meta.get('sequence')}, objective {meta.get('objective')}, "
-            f"profile {meta.get('profile')}, levels of xi2 {levels}"
-        )
+        given = [(k, meta.get(k)) for k in ("sequence", "objective", "profile")]
+        parts = [f"{k} {v}" for k, v in given if v is not None]
+        print(", ".join([*parts, f"levels of xi2 {levels}"]))
     scale = float(max(np.max(np.abs(plan.start)), np.max(np.abs(goal))))
     tol = TOLERANCE * scale
     print(f"end error (closed form) {err:.3e} (tolerance {TOLERANCE:g} x scale {scale:.6g})")
@@ -221,6 +237,18 @@ def run(args: argparse.Namespace) -> int:
     if args.plot:
         _plot(plan, args.plot)
     return 0
+
+
+def _name_option_flags(exc: Exception, names: list[str]) -> None:
+    """Speak of options given as ``--option NAME=VALUE`` by that flag in ``exc``'s message."""
+    if not names or len(exc.args) != 1 or not isinstance(exc.args[0], str):
+        return
+    message = exc.args[0]
+    for name in names:
+        message = re.sub(
+            rf"(?<![\w\-.=]){re.escape(name)}(?=\s*=|\s+must\b)", f"--option {name}", message
+        )
+    exc.args = (message,)
 
 
 def _plot(plan: Any, path: str) -> None:

@@ -11,6 +11,10 @@ error re-checked by the independent simulator, and failures with their reasons.
 Runs on Dask (``pip install 'chainedform[distributed]'``): a local cluster by
 default, or an existing scheduler by address, through the same code path.
 
+Besides the registered methods, ``"control_ocp"`` runs python-control's
+``control.optimal.solve_ocp`` on the same problems (``pip install 'chainedform[control]'``;
+see :data:`BASELINES`). Every variant's options are checked before the campaign starts.
+
 Examples
 --------
 >>> from chainedform.compare import make_problems, run_campaign
@@ -27,11 +31,14 @@ from typing import Any
 
 from .._validation import positive_float
 from ..planners import available_methods
+from ._baselines import BASELINES, Baseline
 from ._methods import (
     EXTRA_VARIANTS,
     MethodVariant,
+    check_variant,
     default_variants,
     parse_variant,
+    plan_variant,
     variant_options,
 )
 from ._plots import plot_energy_ratios, plot_time_vs_ratio
@@ -40,18 +47,22 @@ from ._report import CampaignResult, MethodSummary
 from ._runner import RUN_STATUSES, RunRecord, run_problem, run_tasks
 
 __all__ = [
+    "BASELINES",
     "EXTRA_VARIANTS",
     "PROBLEM_KINDS",
     "RUN_STATUSES",
+    "Baseline",
     "CampaignResult",
     "MethodSummary",
     "MethodVariant",
     "Problem",
     "RunRecord",
+    "check_variant",
     "default_variants",
     "make_problems",
     "paper_problem",
     "parse_variant",
+    "plan_variant",
     "plot_energy_ratios",
     "plot_time_vs_ratio",
     "run_campaign",
@@ -92,9 +103,10 @@ def run_campaign(
     problems : sequence of Problem
         E.g. from :func:`make_problems`.
     methods : sequence of str or MethodVariant, optional
-        Method names or variants ``"name:key=value,..."``; default: every
-        registered method (:func:`chainedform.available_methods`) plus the
-        variants of :data:`EXTRA_VARIANTS` (see :func:`default_variants`).
+        Method names or variants ``"name:key=value,..."`` (registered methods or the
+        baselines of :data:`BASELINES`); default: every registered method
+        (:func:`chainedform.available_methods`) plus the variants of
+        :data:`EXTRA_VARIANTS` (see :func:`default_variants`).
     scheduler : str, optional
         Address of an existing Dask scheduler (``"tcp://host:8786"``); its
         workers need chainedform installed. Default: a new local cluster.
@@ -112,6 +124,14 @@ def run_campaign(
     Returns
     -------
     CampaignResult
+
+    Raises
+    ------
+    ValueError
+        Before anything runs, for an unknown method, a malformed variant or a bad option
+        value (see :func:`check_variant`).
+    ImportError
+        When Dask, or the library of a requested baseline, is missing.
     """
     problems = tuple(problems)
     if not problems or not all(isinstance(p, Problem) for p in problems):
@@ -119,6 +139,8 @@ def run_campaign(
     if len({p.index for p in problems}) != len(problems):
         raise ValueError("problems must have distinct indices")
     variants = _variants(methods)
+    for variant in variants:
+        check_variant(variant, problems[0])
     tol = positive_float(end_tolerance, "end_tolerance")
     for name, value in (
         ("n_workers", n_workers),

@@ -25,10 +25,9 @@ from typing import Any
 import numpy as np
 
 from ..errors import NotAtRestError
-from ..planners import plan
 from ..plans import Plan
 from ..simulate import simulate
-from ._methods import MethodVariant, variant_options
+from ._methods import MethodVariant, plan_variant, variant_options
 from ._problems import Problem
 
 __all__ = ["RUN_STATUSES", "RunRecord", "run_problem", "run_tasks"]
@@ -117,14 +116,14 @@ def _run_one(
         if label not in _WARMED:
             _WARMED.add(label)
             try:
-                plan(problem.start, problem.goal, method=variant.method, **options)
+                plan_variant(variant, problem, options)
             except Exception:  # the timed call below reports it
                 pass
         best = math.inf
         result: Any = None
         for _ in range(repeats):
             tic = time.perf_counter()
-            result = plan(problem.start, problem.goal, method=variant.method, **options)
+            result = plan_variant(variant, problem, options)
             best = min(best, time.perf_counter() - tic)
     except NotAtRestError as exc:
         return _record(problem, label, "unsupported", _reason(exc))

@@ -10,6 +10,7 @@ from . import murray_sastry as _murray_sastry  # noqa: F401  (registers the meth
 from . import ocp as _ocp  # noqa: F401  (registers the method; CasADi is lazy)
 from . import state_switching as _state_switching  # noqa: F401  (registers the method)
 from ._capabilities import ANY_MODEL, NO_MODEL, PAPER_MODEL, Capabilities, ModelSet
+from ._plan_batch import plan_batch
 from ._registry import (
     DEFAULT_METHOD,
     PlannerSpec,
@@ -19,7 +20,6 @@ from ._registry import (
     methods,
     methods_supporting,
     plan,
-    plan_batch,
     register_method,
     register_planner,
 )

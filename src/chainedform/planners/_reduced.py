@@ -20,15 +20,25 @@ from numpy.typing import ArrayLike
 from .._validation import FloatArray
 from ._legendre import EndConditionMaps
 
-__all__ = ["ReducedProblem", "constraint_blocks", "fixed_coefficients", "reduce_problem"]
+__all__ = [
+    "ReducedBatch",
+    "ReducedProblem",
+    "constraint_blocks",
+    "fixed_coefficients",
+    "reduce_batch",
+    "reduce_problem",
+]
 
 
-def scaled_state(z: ArrayLike, order: int, length: int, duration: float) -> FloatArray:
-    """``w[d, j] = T**d xi_j^(d)``: a state in the scaled time ``s = t / T``, shape ``(k, n)``."""
-    w = np.asarray(z, dtype=np.float64).reshape(order, length)
+def scaled_state(z: ArrayLike, order: int, length: int, duration: ArrayLike) -> FloatArray:
+    """``w[..., d, j] = T**d xi_j^(d)``: states in the scaled time ``s = t / T``, shape
+    ``(..., k, n)`` (``duration`` a number or one per state)."""
+    z = np.asarray(z, dtype=np.float64)
+    w = z.reshape(*z.shape[:-1], order, length)
     if order == 1:
         return w.copy()
-    return np.asarray(w * (float(duration) ** np.arange(order))[:, None], dtype=np.float64)
+    T = np.asarray(duration, dtype=np.float64)[..., None, None]
+    return np.asarray(w * T ** np.arange(order)[:, None], dtype=np.float64)
 
 
 @lru_cache(maxsize=16)
@@ -44,8 +54,8 @@ def _taylor_matrix(order: int) -> FloatArray:
 
 def free_motion(w: FloatArray) -> FloatArray:
     """Row ``d``: ``sum_{e=d}^{k-1} w[e] / (e - d)!``, the ``d``-th derivative at ``s = 1`` of
-    the free motion (zero ``k``-th derivative) from the scaled state ``w`` (shape ``(k, n)``)."""
-    return np.asarray(_taylor_matrix(w.shape[0]) @ w, dtype=np.float64)
+    the free motion (zero ``k``-th derivative) from the scaled states ``w`` (``(..., k, n)``)."""
+    return np.asarray(_taylor_matrix(w.shape[-2]) @ w, dtype=np.float64)
 
 
 def fixed_coefficients(
@@ -56,20 +66,20 @@ def fixed_coefficients(
     Parameters
     ----------
     maps : EndConditionMaps
-    w0, goal : ndarray, shape (k, n)
+    w0, goal : ndarray, shape (..., k, n)
         Scaled start and goal states (:func:`scaled_state`).
 
     Returns
     -------
-    a_fixed, b_fixed : ndarray, shape (k,)
+    a_fixed, b_fixed : ndarray, shape (..., k)
     """
     k = maps.order
-    rest = goal[:, :2] - free_motion(w0[:, :2])  # rows d
-    out = np.zeros((2, k))
+    rest = goal[..., :2] - free_motion(w0[..., :2])  # rows d
+    out = np.zeros((*rest.shape[:-2], 2, k))
     for p in range(k):
         row = maps.moments[p, 0]
-        out[:, p] = (rest[k - 1 - p] - out[:, :p] @ row[:p]) / row[p]
-    return out[0], out[1]
+        out[..., p] = (rest[..., k - 1 - p, :] - out[..., :p] @ row[:p]) / row[p]
+    return out[..., 0, :], out[..., 1, :]
 
 
 @dataclass(frozen=True, eq=False)
@@ -119,6 +129,90 @@ class ReducedProblem:
         return np.einsum("ijk,j,k->i", self.Q, y, y) + 2.0 * self.f @ y + self.kappa
 
 
+@dataclass(frozen=True, eq=False)
+class ReducedBatch:
+    """The reduced problems of ``N`` chains of length 3 sharing one basis (module docstring).
+
+    Attributes
+    ----------
+    Q : ndarray, shape (k, n, n)
+        Shared by every problem (depends on ``K`` and ``k`` only).
+    f : ndarray, shape (N, k, n)
+    kappa : ndarray, shape (N, k)
+    offset : ndarray, shape (N,)
+    a_fixed, b_fixed : ndarray, shape (N, k)
+    """
+
+    Q: FloatArray
+    f: FloatArray
+    kappa: FloatArray
+    offset: FloatArray
+    a_fixed: FloatArray
+    b_fixed: FloatArray
+
+    def __len__(self) -> int:
+        return int(self.kappa.shape[0])
+
+    @property
+    def n_free(self) -> int:
+        """Number ``n`` of free coefficients."""
+        return int(self.Q.shape[1])
+
+    def problem(self, i: int) -> ReducedProblem:
+        """Problem ``i`` alone."""
+        return ReducedProblem(
+            self.Q,
+            self.f[i],
+            self.kappa[i],
+            float(self.offset[i]),
+            self.a_fixed[i],
+            self.b_fixed[i],
+        )
+
+    def coefficients(self, y: ArrayLike) -> tuple[FloatArray, FloatArray]:
+        """Full scaled coefficients ``(a, b)``, each ``(N, K)``, from ``y`` (N, n)."""
+        y = np.asarray(y, dtype=np.float64)
+        m = self.n_free // 2
+        return (
+            np.concatenate([self.a_fixed, y[:, :m]], axis=1),
+            np.concatenate([self.b_fixed, y[:, m:]], axis=1),
+        )
+
+
+def reduce_batch(
+    maps: EndConditionMaps, z0: ArrayLike, goal: ArrayLike, duration: ArrayLike
+) -> ReducedBatch:
+    """Eliminate the linear end conditions of ``N`` problems at once.
+
+    Parameters
+    ----------
+    maps : EndConditionMaps
+        Maps of the chain's order ``k`` for ``K > k`` coefficients.
+    z0, goal : array_like, shape (N, 3 k)
+    duration : float or array_like, shape (N,)
+        ``T`` in s.
+    """
+    k = maps.order
+    z0 = np.atleast_2d(np.asarray(z0, dtype=np.float64))
+    w0 = scaled_state(z0, k, 3, duration)
+    g = scaled_state(np.atleast_2d(np.asarray(goal, dtype=np.float64)), k, 3, duration)
+    a_f, b_f = fixed_coefficients(maps, w0, g)
+    K = maps.n_coefficients
+    m = K - k
+    N = w0.shape[0]
+    B_ab, B_ba, B_aa, moments = _constraint_parts(maps)
+    # c_i = b^T B a + q . a - r with q = sum_e w0[e, xi2] moments[p, e], p = k - 1 - i.
+    q = (w0[:, :, 1] @ moments.reshape(k, k * K)).reshape(N, k, K)
+    r = g[:, :, 2] - free_motion(w0[:, :, 2:3])[:, :, 0]
+    f = np.empty((N, k, 2 * m))
+    f[:, :, :m] = 0.5 * (np.einsum("nj,ijl->nil", b_f, B_ab) + q[:, :, k:])
+    f[:, :, m:] = 0.5 * np.einsum("ilj,nj->nil", B_ba, a_f)
+    kappa = np.einsum("nj,ijl,nl->ni", b_f, B_aa, a_f) + np.einsum("nil,nl->ni", q[:, :, :k], a_f)
+    kappa -= r
+    offset = np.sum(a_f * a_f, axis=1) + np.sum(b_f * b_f, axis=1)
+    return ReducedBatch(_quadratic_part(maps), f, kappa, offset, a_f, b_f)
+
+
 def reduce_problem(
     maps: EndConditionMaps, z0: ArrayLike, goal: ArrayLike, duration: float
 ) -> ReducedProblem:
@@ -132,21 +226,7 @@ def reduce_problem(
     duration : float
         ``T`` in s.
     """
-    k = maps.order
-    w0 = scaled_state(z0, k, 3, duration)
-    g = scaled_state(goal, k, 3, duration)
-    a_f, b_f = fixed_coefficients(maps, w0, g)
-    K = maps.n_coefficients
-    m = K - k
-    B_ab, B_ba, B_aa, moments = _constraint_parts(maps)
-    # c_i = b^T B a + q . a - r with q = sum_e w0[e, xi2] moments[p, e], p = k - 1 - i.
-    q = (w0[:, 1] @ moments.reshape(k, k * K)).reshape(k, K)
-    r = g[:, 2] - free_motion(w0[:, 2:3])[:, 0]
-    f = np.empty((k, 2 * m))
-    f[:, :m] = 0.5 * (b_f @ B_ab + q[:, k:])
-    f[:, m:] = 0.5 * (B_ba @ a_f)
-    kappa = (b_f @ B_aa) @ a_f + q[:, :k] @ a_f - r
-    return ReducedProblem(_quadratic_part(maps), f, kappa, float(a_f @ a_f + b_f @ b_f), a_f, b_f)
+    return reduce_batch(maps, z0, goal, duration).problem(0)
 
 
 @lru_cache(maxsize=64)

@@ -9,6 +9,7 @@ and calls it.
 
 from __future__ import annotations
 
+import difflib
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, overload
@@ -37,7 +38,6 @@ __all__ = [
     "methods",
     "methods_supporting",
     "plan",
-    "plan_batch",
     "register_method",
     "register_planner",
 ]
@@ -194,8 +194,14 @@ def get_method(name: str) -> PlannerSpec:
     try:
         return _METHODS[name]
     except (KeyError, TypeError):
+        close = (
+            difflib.get_close_matches(name.replace("-", "_"), available_methods(), n=1)
+            if isinstance(name, str)
+            else []
+        )
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
         raise ValueError(
-            f"unknown method {name!r}; available methods: {', '.join(available_methods())}"
+            f"unknown method {name!r}{hint}; available methods: {', '.join(available_methods())}"
         ) from None
 
 
@@ -327,9 +333,10 @@ def plan(
     """Plan a motion of a chained form from ``start`` to ``goal``.
 
     Every method, with its options and their defaults, the bounds it honours and the
-    models and starts it supports, is listed by :func:`methods` (or the
-    ``chainedform methods`` command); each method's options are described in its
-    module (:mod:`chainedform.planners.state_switching`, ``.min_energy``, ``.ocp``, ...).
+    models and starts it supports, is listed by :func:`methods`
+    (``print(chainedform.methods())``, or the ``chainedform methods`` command); each
+    method's options are described by its function in ``chainedform.planners``
+    (``state_switching.state_switching``, ``min_energy.min_energy``, ``ocp.ocp``, ...).
 
     Parameters
     ----------
@@ -390,54 +397,4 @@ def plan(
         from ._verify import verify_result
 
         verify_result(result, problem, spec.name)
-    return result
-
-
-def plan_batch(
-    start: ArrayLike,
-    goal: ArrayLike,
-    *,
-    model: ChainedForm | None = None,
-    method: str = "state_switching",
-    **options: Any,
-) -> BatchPlan | PolynomialBatchPlan:
-    """Plan ``N`` problems in one vectorised call: :func:`plan` for 2-D arrays, typed.
-
-    Parameters
-    ----------
-    start, goal : array_like, shape (N, n) or (N, n k); one of them may be 1-D
-        Start and goal of each problem (positions at rest or full states); a 1-D
-        ``start`` or ``goal`` is shared by every problem.
-    model : ChainedForm, optional
-    method : str
-        A method that declares batches on ``model`` (see :func:`methods`, column
-        ``batch``).
-    **options
-        As for :func:`plan`.
-
-    Returns
-    -------
-    BatchPlan or PolynomialBatchPlan
-        ``batch[i]`` is the :class:`~chainedform.Plan` of problem ``i``.
-
-    Raises
-    ------
-    ValueError
-        If neither ``start`` nor ``goal`` is 2-D (use :func:`plan` for one problem), or
-        the method plans one problem at a time; and as :func:`plan`.
-    """
-    if not (_is_batch(start) or _is_batch(goal)):
-        raise ValueError(
-            "plan_batch needs start or goal of shape (N, n) (one row per problem), got "
-            f"shapes {np.shape(start)} and {np.shape(goal)}; use plan() for one problem"
-        )
-    from ..batch import BatchPlan
-    from ..polynomial_batch import PolynomialBatchPlan
-
-    result = plan(start, goal, model=model, method=method, **options)
-    if not isinstance(result, (BatchPlan, PolynomialBatchPlan)):
-        raise ValueError(
-            f"method {method!r} returned {type(result).__name__}, not a batch; plan its "
-            "problems one at a time with plan()"
-        )
     return result

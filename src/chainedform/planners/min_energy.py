@@ -10,18 +10,25 @@ the length ``n``:
 * ``n = 3``: the ``k`` end conditions on ``xi3`` are bilinear (plus terms linear in
   ``u1``'s coefficients through ``xi2``'s start values): a nonconvex quadratic program
   with ``k`` quadratic equality constraints in ``2 (K - k)`` unknowns (:mod:`._reduced`),
-  solved by Newton's method on its KKT system, vectorised over deterministic starts, in
-  two stages: first from the few *dual-direction* starts only, stopped as soon as the
-  best KKT point found has ``H(lam) >= 0`` (zero duality gap: a certified global
-  minimum); otherwise from about 110 starts (multiplier starts on a grid and boundary
-  starts; a denser grid if none converges), keeping the feasible point of least energy
-  (:mod:`._bilinear`, :mod:`._kkt_starts`).
+  solved by Newton's method on its KKT system, all starts of all problems stacked
+  (:mod:`._min_energy_newton`, :mod:`._min_energy_length3`): first the few
+  *dual-direction* starts, a problem stopping at its first KKT point with
+  ``H(lam) >= 0`` (zero duality gap: a certified global minimum); then, for order 2, starts
+  bracketed on a grid of multipliers (:mod:`._min_energy_grid`), for other orders about
+  110 fixed starts (:mod:`._kkt_starts`), with the denser sets as fallbacks.
 * ``n >= 4``: ``xi_j`` is of degree ``j - 2`` in ``u1``'s coefficients, linear in
   ``u2``'s; the constraints are polynomial (:mod:`._min_energy_chain`, exact
   derivatives) and a trust-region SQP with the exact Hessian (:mod:`._min_energy_sqp`;
   Newton steps on the KKT system near a minimum) runs from deterministic starts, among
   them the certified optimum of the chain's first three coordinates. The result is the
   best KKT point found, reported with ``certified: False``.
+
+Every plan reports in ``meta`` the Lagrangian dual lower bound ``lower_bound`` on the
+energy over the polynomial class (:mod:`._min_energy_bound`; for longer chains the bound
+of their first three coordinates, a relaxation), the relative ``gap`` to it and
+``certified`` (``gap < 1e-9``). Chains of length 3 are planned in batches: ``(N, 3 k)``
+arrays give a :class:`~chainedform.PolynomialBatchPlan` whose ``batch[i]`` equals the
+scalar plan.
 
 Derivation: ``docs/min_energy.md``. The result is one
 :class:`~chainedform.PolynomialSegment` (length 3, orders 1 and 2) or a few (otherwise:
@@ -41,27 +48,19 @@ from .._validation import FloatArray
 from ..errors import SolverError
 from ..model import ChainedForm
 from ..plans import Plan
-from ..polynomial import PolynomialSegment
+from ..polynomial_batch import PolynomialBatchPlan, row_plan
 from ..problem import Problem
-from ._bilinear import (
-    CERTIFICATE_TOL,
-    KKTResult,
-    ReducedProblem,
-    certificate_margin,
-    polish,
-    reduce_problem,
-    solve_kkt,
-)
 from ._capabilities import Capabilities, ModelSet
-from ._kkt_starts import boundary_starts, dual_starts, multiplier_starts, start_points
-from ._legendre import EndConditionMaps, end_condition_maps, piece_maps
-from ._min_energy_chain import chain_problem
-from ._min_energy_sqp import chain_starts, solve_chain
+from ._legendre import end_condition_maps, piece_maps
+from ._min_energy_bound import GAP_TOL, relative_gap
+from ._min_energy_length3 import Length3Solution, solve_length3
+from ._min_energy_long import LONG_CHAIN_PIECES, solve_long_chain
 from ._registry import plan as _plan
 from ._registry import register_planner
 
 __all__ = [
     "DEFAULT_DURATION",
+    "GAP_TOL",
     "MAX_COEFFICIENTS",
     "default_coefficients",
     "min_coefficients",
@@ -81,33 +80,6 @@ MAX_COEFFICIENTS = 12
 #: ``1 + max abs`` of the start, goal and scaled coefficients. The closed form lands to
 #: ~1e-15; the power series of the segment costs up to ~1e-10 relative at K = 8.
 END_RTOL = 1e-9
-
-
-#: Newton iterations of stage 1 (origin and dual-direction starts, stopped at a certified
-#: minimum). On the benchmark problems 651 of the 659 certificates that 15 iterations
-#: find come within 10; the few later ones go to stage 2, which costs time, not accuracy.
-CERTIFY_ITERATIONS = 10
-
-#: Newton iterations of stage 2 (the full start set). The best point of every benchmark
-#: problem converged within 9 iterations (seed 0) and, on 3,000 further problems (seeds
-#: 1-3), 12 iterations found the same minimum as 25; 15 keeps a margin.
-SEARCH_ITERATIONS = 15
-
-
-#: Stage 1 stops at a certified point converged to this relative KKT residual; the
-#: polish (full Newton steps) then takes it to the stage-2 tolerance ``1e-12``, checked.
-CERTIFY_RTOL = 1e-9
-
-#: Pieces of the plan on chains of length >= 4: the power series of a degree-11 polynomial
-#: on an eighth of the interval keeps the flow of a chain of length 6 exact to ~1e-12 even
-#: for coefficients of ~100 (on a quarter, rounding reaches ~1e-7 there).
-LONG_CHAIN_PIECES = 8
-
-#: Deterministic starts of the local search on chains of length >= 4 (the origin, the
-#: optimum of the first three coordinates, pseudo-random points), and how many of them the
-#: first stage tries.
-LONG_CHAIN_STARTS = 32
-LONG_CHAIN_FIRST = 6
 
 
 def min_coefficients(model: ChainedForm) -> int:
@@ -139,14 +111,8 @@ SUPPORTED_MODELS = (
     ModelSet.of((1, 2, 3, 4, 5), (3,)) | ModelSet.of((1, 2, 3), (4,)) | ModelSet.of((1,), (5,))
 )
 
-
-def _is_certified_kkt_point(problem: ReducedProblem, result: KKTResult) -> bool:
-    """Polished KKT residual within ``1e-12 (1 + max abs(kappa) + |y|**2)``, ``H(lam) >= 0``."""
-    tol = 1e-12 * (1.0 + float(np.max(np.abs(problem.kappa))) + float(result.y @ result.y))
-    return (
-        result.residual <= tol
-        and certificate_margin(problem, result.multipliers) >= -CERTIFICATE_TOL
-    )
+#: Models planned in batches (``(N, n_states)`` arrays in one vectorised call): length 3.
+BATCH_MODELS = ModelSet.of((1, 2, 3, 4, 5), (3,))
 
 
 def _n_coefficients(value: Any, model: ChainedForm) -> int:
@@ -166,149 +132,155 @@ def _n_coefficients(value: Any, model: ChainedForm) -> int:
     return K
 
 
-def _solve_length3(
-    maps: EndConditionMaps, z0: FloatArray, zf: FloatArray, T: float
-) -> tuple[ReducedProblem, KKTResult, int, int, bool]:
-    """The two-stage KKT search of a chain of length 3.
-
-    Returns
-    -------
-    problem, result, n_tried, stage, certified
-    """
-    problem = reduce_problem(maps, z0, zf, T)
-    # Stage 1: the origin and the dual-direction starts, stopped at the first certified
-    # global minimum (H(lam) >= 0: zero duality gap). Stage 2 (no certificate): the full
-    # start set.
-    k = maps.order
-    dual = dual_starts(problem, maps)
-    lam1 = np.concatenate([np.zeros((1, k)), dual[0]])
-    y1 = np.concatenate([np.zeros((1, problem.n_free)), dual[1]])
-    first = solve_kkt(
-        problem, lam1, y1, max_iter=CERTIFY_ITERATIONS, rtol=CERTIFY_RTOL, certify=True
-    )
-    result = None
-    if first is not None and first.certified:
-        result = polish(problem, first)
-        if not _is_certified_kkt_point(problem, result):
-            result = None
-    n_tried, stage = lam1.shape[0], 1
-    if result is None:
-        boundary = boundary_starts(problem, maps, dual=dual)
-        lam0, y0 = start_points(problem, maps, multiplier_starts(maps), boundary)
-        n_tried, stage = n_tried + lam0.shape[0], 2
-        result = solve_kkt(problem, lam0, y0, max_iter=SEARCH_ITERATIONS)
-        if result is None:
-            lam0, y0 = start_points(problem, maps, multiplier_starts(maps, True), boundary)
-            n_tried, stage = n_tried + lam0.shape[0], 3
-            result = solve_kkt(problem, lam0, y0, max_iter=60)
-        if result is None:
-            raise SolverError(
-                f"min_energy: Newton's method on the KKT system converged from none of "
-                f"{n_tried} starts (start={z0.tolist()}, goal={zf.tolist()}, "
-                f"T={T}, K={maps.n_coefficients}); try another n_coefficients or "
-                f"total_duration"
-            )
-        result = polish(problem, result)
-    certified = stage == 1 or certificate_margin(problem, result.multipliers) >= -CERTIFICATE_TOL
-    return problem, result, n_tried, stage, certified
-
-
-def _empty_plan(problem: Problem, T: float, K: int) -> Plan:
-    start = np.array(problem.start, dtype=np.float64)
-    meta = {
+def _empty_meta(goal: FloatArray, T: float, K: int) -> dict[str, Any]:
+    return {
         "method": "min_energy",
-        "goal": problem.goal.tolist(),
+        "goal": goal.tolist(),
         "total_duration": T,
         "n_coefficients": K,
         "energy": 0.0,
+        "lower_bound": 0.0,
+        "gap": 0.0,
         "certified": True,
     }
-    return Plan._trusted(start, (), meta, problem.model)
 
 
-def solve(problem: Problem, *, n_coefficients: Any = None) -> Plan:
+def _pieces(model: ChainedForm) -> int:
+    """Pieces of the plan: one for chains of length 3 and orders 1, 2; else 8."""
+    return 1 if model.length == 3 and model.order <= 2 else LONG_CHAIN_PIECES
+
+
+def _piece_coefficients(
+    a: FloatArray, b: FloatArray, T: float, K: int, P: int, k: int
+) -> tuple[FloatArray, FloatArray]:
+    """Power series of the inputs on each of ``P`` pieces, (N, P, K), from the scaled
+    Legendre coefficients ``a``, ``b`` (N, K)."""
+    local = piece_maps(K, P)
+    scale_T = T**k
+    u1 = np.einsum("qmk,nk->nqm", local, a) / scale_T
+    u2 = np.einsum("qmk,nk->nqm", local, b) / scale_T
+    return u1, u2
+
+
+def _check_end(
+    final: FloatArray, zf: FloatArray, z0: FloatArray, a: FloatArray, b: FloatArray
+) -> FloatArray:
+    """Per problem: the end error and its tolerance ``END_RTOL (1 + max abs)`` of the states
+    and scaled coefficients (the position scale of the motion). Returns ``error - tol``."""
+    scale = 1.0 + np.max(np.abs(np.concatenate([z0, zf, a, b], axis=1)), axis=1)
+    error = np.max(np.abs(final - zf), axis=1)
+    return np.asarray(np.where(np.isfinite(error), error - END_RTOL * scale, np.inf))
+
+
+def _length3_columns(sol: Length3Solution, T: float, k: int) -> dict[str, np.ndarray]:
+    """Per-problem metadata of the length-3 solutions (input units)."""
+    a, b = sol.reduced.coefficients(sol.y)
+    unit = T ** (2 * k - 1)
+    gap = relative_gap(sol.objective, sol.lower_bound)
+    return {
+        "energy": sol.objective / unit,
+        "lower_bound": sol.lower_bound / unit,
+        "gap": gap,
+        "certified": gap < GAP_TOL,
+        "legendre_u1": a / T**k,
+        "legendre_u2": b / T**k,
+        "multipliers": sol.lam,
+        "n_starts": sol.n_starts,
+        "n_converged": sol.n_converged,
+        "search_stage": sol.stage,
+    }
+
+
+def _fail_message(model: ChainedForm, z0: FloatArray, zf: FloatArray, T: float, K: int) -> str:
+    return (
+        f"min_energy: Newton's method on the KKT system converged from no start on {model} "
+        f"(start={z0.tolist()}, goal={zf.tolist()}, T={T}, K={K}); try another "
+        f"n_coefficients or total_duration"
+    )
+
+
+def solve(problem: Problem, *, n_coefficients: Any = None) -> Plan | PolynomialBatchPlan:
     """Plan ``problem`` (validated by :func:`chainedform.plan`); see :func:`min_energy`."""
     model = problem.model
     K = _n_coefficients(n_coefficients, model)
     T = DEFAULT_DURATION if problem.total_duration is None else problem.total_duration
-    if problem.is_trivial:
-        return _empty_plan(problem, T, K)
-    k, n = model.order, model.length
+    if problem.is_batch:
+        return _solve_batch(problem, K, T)
     z0, zf = problem.start, problem.goal
+    if problem.is_trivial:
+        return Plan._trusted(np.array(z0, dtype=np.float64), (), _empty_meta(zf, T, K), model)
+    k = model.order
     maps = end_condition_maps(K, k)
-    meta: dict[str, Any] = {
-        "method": "min_energy",
-        "goal": zf.tolist(),
-        "total_duration": T,
-        "n_coefficients": K,
-    }
-    if n == 3:
-        reduced, result, n_tried, stage, certified = _solve_length3(maps, z0, zf, T)
-        a, b = reduced.coefficients(result.y)
-        objective, multipliers = result.objective, result.multipliers
-        n_pieces, n_converged = (1 if k <= 2 else LONG_CHAIN_PIECES), result.n_converged
-        extra: dict[str, Any] = {"search_stage": stage}
+    P = _pieces(model)
+    meta: dict[str, Any] = {"method": "min_energy", "goal": zf.tolist(), "total_duration": T,
+                            "n_coefficients": K}  # fmt: skip
+    if model.length == 3:
+        sol = solve_length3(maps, z0[None], zf[None], T)
+        if not sol.ok[0]:
+            raise SolverError(_fail_message(model, z0, zf, T, K))
+        cols = _length3_columns(sol, T, k)
+        a, b = sol.reduced.coefficients(sol.y)
+        for key, value in cols.items():
+            meta[key] = np.asarray(value[0]).tolist()
     else:
-        n_pieces = LONG_CHAIN_PIECES
-        chain = chain_problem(model, z0, zf, T, K, n_pieces)
-        base = _length3_start(maps, model, z0, zf, T)
-        starts = chain_starts(chain, None if base is None else base[0], LONG_CHAIN_STARTS)
-        # Stage 1: the first few starts; stage 2, only if none converged: all of them.
-        found = solve_chain(chain, starts[:LONG_CHAIN_FIRST])
-        if found is None:
-            found = solve_chain(chain, starts[LONG_CHAIN_FIRST:])
-        if found is None:
-            raise SolverError(
-                f"min_energy: no start reached a KKT point of the end conditions on {model} "
-                f"(start={z0.tolist()}, goal={zf.tolist()}, T={T}, K={K}); try another "
-                f"n_coefficients or total_duration"
-            )
-        a, b = chain.coefficients(found.y)
-        objective, multipliers = found.objective, found.multipliers
-        n_tried, n_converged, certified = found.n_starts, found.n_converged, False
-        extra = {"local_minimum": found.local_minimum}
-    scale_T = T**k
-    local = piece_maps(K, n_pieces)
-    h = T / n_pieces
-    segments = tuple(
-        PolynomialSegment(q * h, h, local[q] @ a / scale_T, local[q] @ b / scale_T)
-        for q in range(n_pieces)
-    )
-    meta.update(
-        {
-            "energy": objective / T ** (2 * k - 1),
-            "legendre_u1": (a / scale_T).tolist(),
-            "legendre_u2": (b / scale_T).tolist(),
-            "multipliers": np.asarray(multipliers).tolist(),
-            "n_starts": n_tried,
-            "n_converged": n_converged,
-            "certified": bool(certified),
-            **extra,
-        }
-    )
-    plan = Plan._trusted(np.array(z0, dtype=np.float64), segments, meta, model)
-    # Position scale of the motion: the states and the scaled coefficients (excursions).
-    scale = 1.0 + float(np.max(np.abs(np.concatenate([z0, zf, a, b]))))
-    error = float(np.max(np.abs(plan.final_state - zf)))
-    if not error <= END_RTOL * scale:
+        a, b = solve_long_chain(maps, model, z0, zf, T, K, meta)
+    u1, u2 = _piece_coefficients(a, b, T, K, P, k)
+    plan = row_plan(z0, u1[0], u2[0], T / P, meta, model)
+    excess = _check_end(plan.final_state[None], zf[None], z0[None], a, b)
+    if not excess[0] <= 0.0:
         raise SolverError(
-            f"min_energy: the plan misses the goal by {error:.3g} (tolerance "
-            f"{END_RTOL * scale:.3g}); try a smaller n_coefficients"
+            f"min_energy: the plan misses the goal by more than its tolerance "
+            f"({excess[0]:.3g} over); try a smaller n_coefficients"
         )
     return plan
 
 
-def _length3_start(
-    maps: EndConditionMaps, model: ChainedForm, z0: FloatArray, zf: FloatArray, T: float
-) -> tuple[FloatArray, FloatArray] | None:
-    """The optimum ``(y, lam)`` of the first three coordinates (the same free coefficients;
-    multipliers of ``|y|**2``), a start for longer chains; ``None`` if that search fails."""
-    pick = (np.arange(model.order)[:, None] * model.length + np.arange(3)).reshape(-1)
-    try:
-        _, result, _, _, _ = _solve_length3(maps, z0[pick], zf[pick], T)
-    except SolverError:
-        return None
-    return result.y, result.multipliers
+def _solve_batch(problem: Problem, K: int, T: float) -> PolynomialBatchPlan:
+    """``N`` problems of a chain of length 3 at once; ``batch[i]`` equals the scalar plan."""
+    model = problem.model
+    k = model.order
+    z0, zf = np.asarray(problem.start), np.asarray(problem.goal)
+    N = z0.shape[0]
+    empty = np.all(z0 == zf, axis=1)
+    maps = end_condition_maps(K, k)
+    P = _pieces(model)
+    run = np.flatnonzero(~empty)
+    sol = solve_length3(maps, z0[run], zf[run], T)
+    if not sol.ok.all():
+        bad = run[~sol.ok]
+        raise SolverError(
+            f"min_energy: Newton's method on the KKT system converged from no start for "
+            f"{bad.size} of {N} problems (indices {bad[:10].tolist()}"
+            f"{', ...' if bad.size > 10 else ''}); plan them with another n_coefficients or "
+            f"total_duration"
+        )
+    cols_run = _length3_columns(sol, T, k)
+    a_run, b_run = sol.reduced.coefficients(sol.y)
+    cols: dict[str, np.ndarray] = {}
+    for key, value in cols_run.items():
+        full = np.zeros((N, *value.shape[1:]), dtype=value.dtype)
+        full[run] = value
+        cols[key] = full
+    cols["goal"] = zf
+    a = np.zeros((N, K))
+    b = np.zeros((N, K))
+    a[run], b[run] = a_run, b_run
+    u1, u2 = _piece_coefficients(a, b, T, K, P, k)
+    meta = {"method": "min_energy", "total_duration": T, "n_coefficients": K}
+    empty_meta = _empty_meta(zf[0], T, K)
+    del empty_meta["goal"]
+    batch = PolynomialBatchPlan(
+        z0, T, u1, u2, model=model, meta=meta, problem_meta=cols, empty=empty,
+        empty_meta=empty_meta,
+    )  # fmt: skip
+    excess = _check_end(batch.final_state, zf, z0, a, b)
+    if not np.all(excess[run] <= 0.0):
+        bad = run[~(excess[run] <= 0.0)]
+        raise SolverError(
+            f"min_energy: {bad.size} of {N} plans miss their goal by more than the tolerance "
+            f"(indices {bad[:10].tolist()}); try a smaller n_coefficients"
+        )
+    return batch
 
 
 def min_energy(
@@ -343,17 +315,24 @@ def min_energy(
         when the start is the goal. ``meta`` holds ``method``, ``goal``, the options,
         ``energy``, the orthonormal Legendre coefficients ``legendre_u1`` /
         ``legendre_u2`` (input units: ``u(t) = sum c_k sqrt(2k+1) P_k(2t/T - 1)``), the
-        KKT multipliers, the numbers of starts and converged starts, and ``certified``:
-        for chains of length 3, whether the multipliers make ``H(lam)`` positive
-        semidefinite (a global minimum), with ``search_stage`` (1: certified from the
-        dual-direction starts, 2: the full start set, 3: the denser fallback grid); for
-        longer chains always ``False`` (a local minimum, ``local_minimum`` says whether
-        the second-order condition holds).
+        KKT multipliers, the numbers of starts and converged starts, ``lower_bound`` (a
+        lower bound on the energy of every polynomial plan of this degree: the Lagrangian
+        dual bound; for chains longer than 3 that of the first three coordinates),
+        ``gap`` ``= (energy - lower_bound) / energy`` and ``certified`` (``gap < 1e-9``:
+        a global minimum over the polynomial class). Chains of length 3 add
+        ``search_stage`` (1: certified from the dual-direction starts, 2: the main
+        search, 3: a fallback start set); longer chains ``local_minimum`` (whether the
+        second-order condition holds).
+
+    PolynomialBatchPlan
+        For ``(N, n_states)`` arrays of a chain of length 3: all ``N`` plans, planned in
+        one vectorised call; ``batch[i]`` is the plan of problem ``i``.
 
     Raises
     ------
     SolverError
-        If no start reaches a KKT point or the plan misses the goal.
+        If no start reaches a KKT point or the plan misses the goal (for a batch: naming
+        the problems concerned).
     ValueError, TypeError
         For malformed states or options, or a model the basis cannot serve.
 
@@ -375,6 +354,7 @@ register_planner(
         models=SUPPORTED_MODELS,
         moving_start=SUPPORTED_MODELS,
         moving_goal=SUPPORTED_MODELS,
+        batch=BATCH_MODELS,
         bounds=frozenset({"total_duration"}),
     ),
     summary="minimum energy with both inputs polynomial over the whole duration (Legendre, "

@@ -5,7 +5,6 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
-from scipy.optimize import minimize_scalar
 
 from .._validation import FloatArray
 from ..plans import Plan
@@ -42,6 +41,8 @@ def segment_peaks(
     the segment duration in time), so the peak is accurate to rounding for
     smooth, locally unimodal functions.
     """
+    from scipy.optimize import minimize_scalar
+
     peaks = np.zeros(n_components)
     times = np.full(n_components, plan.t0)
     for k, seg in enumerate(plan.segments):

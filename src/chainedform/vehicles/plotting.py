@@ -14,11 +14,45 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.patches import Polygon
 
-from .._validation import finite_float
+from .._runs import segment_runs
+from .._validation import FloatArray, finite_float
 from ._drawing import VehicleArtists, trajectory_extent
 from .trajectory import VehicleTrajectory
 
 __all__ = ["draw_vehicle", "plot_vehicle_inputs", "plot_vehicle_path"]
+
+
+def _phase_times(trajectory: VehicleTrajectory) -> FloatArray:
+    """Start, the times where one phase ends and the next begins, and the end (s); the
+    pieces of an optimal-control grid are one phase."""
+    runs = segment_runs(trajectory.plan.segments)
+    return np.array([trajectory.t0, *(run.start for run in runs[1:]), trajectory.t_end])
+
+
+def _time_labels(ax: Axes, centres: list[tuple[FloatArray, float]], near: float) -> list[Any]:
+    """One ``"t1, t2 s"`` label above each place a snapshot stands (snapshots closer than
+    ``near`` m, such as a turn on the spot, share their label)."""
+    groups: list[tuple[FloatArray, list[float]]] = []
+    for centre, t in centres:
+        for place, times in groups:
+            if float(np.hypot(*(centre - place))) <= near:
+                times.append(t)
+                break
+        else:
+            groups.append((centre, [t]))
+    return [
+        ax.annotate(
+            ", ".join(f"{t:.3g}" for t in times) + " s",
+            (float(place[0]), float(place[1])),
+            xytext=(0, 9),
+            textcoords="offset points",
+            ha="center",
+            fontsize=7,
+            color="0.2",
+            zorder=5,
+        )
+        for place, times in groups
+    ]
 
 
 def _new_axes(figsize: tuple[float, float]) -> Axes:
@@ -38,11 +72,23 @@ def _frame_axes(ax: Axes, trajectory: VehicleTrajectory) -> None:
     ax.grid(True, alpha=0.3)
 
 
-def _ghost(ax: Axes, trajectory: VehicleTrajectory, t: float, colour: str) -> list[Any]:
+def _ghost(ax: Axes, trajectory: VehicleTrajectory, t: float, colour: str, label: str) -> list[Any]:
+    """The vehicle's outline at time ``t``, its first body labelled for the legend."""
     sketch = trajectory.vehicle.sketch(trajectory.states(t))
     return [
-        ax.add_patch(Polygon(b, closed=True, fc="none", ec=colour, ls="--", lw=1.0, zorder=1))
-        for b in sketch.bodies
+        ax.add_patch(
+            Polygon(
+                b,
+                closed=True,
+                fc="none",
+                ec=colour,
+                ls="--",
+                lw=1.0,
+                zorder=1,
+                label=label if k == 0 else "_nolegend_",
+            )
+        )
+        for k, b in enumerate(sketch.bodies)
     ]
 
 
@@ -86,10 +132,17 @@ def draw_vehicle(
     _frame_axes(ax, trajectory)
     ghost_artists: list[Any] = []
     if ghosts:
-        ghost_artists += _ghost(ax, trajectory, trajectory.t0, "0.5")
-        ghost_artists += _ghost(ax, trajectory, trajectory.t_end, "C3")
+        start_ghost = _ghost(ax, trajectory, trajectory.t0, "0.5", "start pose")
+        goal_ghost = _ghost(ax, trajectory, trajectory.t_end, "C3", "goal pose")
+        ghost_artists = [*start_ghost, *goal_ghost]
     drawn = VehicleArtists(trajectory, ax, trace=trace)
     drawn.update(t)
+    handles = [start_ghost[0], goal_ghost[0]] if ghosts else []
+    if drawn.trace is not None:
+        drawn.trace.set_label("path so far")
+        handles.append(drawn.trace)
+    if handles:
+        ax.legend(handles=handles, loc="best", fontsize=8)
     ax.set_title(title if title is not None else f"{trajectory.vehicle.kind}")
     return {"axes": ax, "vehicle": drawn.artists(), "ghosts": ghost_artists, "updater": drawn}
 
@@ -111,12 +164,14 @@ def plot_vehicle_path(
         Approximate number of path samples.
     snapshots : int or sequence of float, optional
         Number of equally spaced snapshots, or their times in s; by default one at
-        every breakpoint (start, switches, end).
+        the start, at every switch between phases and at the end (the pieces of an
+        optimal-control grid are one phase). Each is labelled with its time.
 
     Returns
     -------
     dict
-        ``"axes"``, ``"path"`` (Line2D), ``"snapshots"`` (list of Polygon), ``"start"``, ``"goal"``.
+        ``"axes"``, ``"path"`` (Line2D), ``"snapshots"`` (list of Polygon), ``"times"`` (their
+        time labels), ``"start"``, ``"goal"`` (markers of the trace point).
     """
     if ax is None:
         ax = _new_axes((6.0, 5.0))
@@ -125,7 +180,7 @@ def plot_vehicle_path(
     xy = trajectory.vehicle.trace_point(trajectory.states(t))
     (path,) = ax.plot(xy[:, 0], xy[:, 1], color="C1", lw=1.5, label="path")
     if snapshots is None:
-        times = np.asarray(trajectory.breakpoints)
+        times = _phase_times(trajectory)
     elif isinstance(snapshots, (int, np.integer)):
         if snapshots < 1:
             raise ValueError(f"snapshots must be >= 1, got {snapshots!r}")
@@ -133,20 +188,39 @@ def plot_vehicle_path(
     else:
         times = np.asarray(snapshots, dtype=np.float64).ravel()
     shots: list[Any] = []
+    centres: list[tuple[FloatArray, float]] = []
     for k, tk in enumerate(times):
         frac = 0.25 + 0.75 * k / max(len(times) - 1, 1)
         sketch = trajectory.vehicle.sketch(trajectory.states(tk))
-        for body in sketch.bodies:
+        for j, body in enumerate(sketch.bodies):
+            label = "vehicle at the times shown" if k == 0 and j == 0 else "_nolegend_"
             shots.append(
                 ax.add_patch(
-                    Polygon(body, closed=True, fc="C0", ec="k", alpha=0.15 + 0.45 * frac, lw=0.8)
+                    Polygon(
+                        body,
+                        closed=True,
+                        fc="C0",
+                        ec="k",
+                        alpha=0.15 + 0.45 * frac,
+                        lw=0.8,
+                        label=label,
+                    )
                 )
             )
-    (start,) = ax.plot(*xy[0], "o", color="k", label="start")
-    (goal,) = ax.plot(*xy[-1], "*", color="C3", ms=12, label="end")
-    ax.legend(loc="best", fontsize=8)
+        centres.append((np.mean(sketch.bodies[0], axis=0), float(tk)))
+    stamps = _time_labels(ax, centres, 0.03 * float(np.ptp(xy, axis=0).max(initial=0.0)))
+    (start,) = ax.plot(*xy[0], "o", color="k", zorder=4, label="start")
+    (goal,) = ax.plot(*xy[-1], "*", color="C3", ms=12, zorder=4, label="goal")
+    ax.legend(loc="best", fontsize=8, framealpha=0.8)
     ax.set_title(f"{trajectory.vehicle.kind}: path and snapshots")
-    return {"axes": ax, "path": path, "snapshots": shots, "start": start, "goal": goal}
+    return {
+        "axes": ax,
+        "path": path,
+        "snapshots": shots,
+        "times": stamps,
+        "start": start,
+        "goal": goal,
+    }
 
 
 def plot_vehicle_inputs(
@@ -212,7 +286,7 @@ def plot_vehicle_inputs(
     switches = []
     for ax in ax_list:
         ax.grid(True, alpha=0.3)
-        for tb in trajectory.breakpoints[1:-1]:
+        for tb in _phase_times(trajectory)[1:-1]:
             switches.append(ax.axvline(tb, color="0.5", lw=0.8, ls="--"))
     ax_list[-1].set_xlabel("time t [s]")
     return {

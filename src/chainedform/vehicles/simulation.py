@@ -16,7 +16,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.integrate import solve_ivp
 
 from .._validation import FloatArray, as_float_array, positive_float
 from ..errors import SolverError
@@ -115,6 +114,8 @@ def simulate_vehicle(
     SolverError
         If ``solve_ivp`` fails on a piece.
     """
+    from scipy.integrate import solve_ivp
+
     if not isinstance(trajectory, VehicleTrajectory):
         raise TypeError(f"trajectory must be a VehicleTrajectory, got {type(trajectory).__name__}")
     rtol = positive_float(rtol, "rtol")

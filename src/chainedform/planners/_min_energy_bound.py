@@ -1,0 +1,188 @@
+"""Private: the Lagrangian dual lower bound of the reduced problem of chains of length 3.
+
+For multipliers ``lam`` with ``H(lam) = I + sum lam_i Q_i`` positive definite,
+
+    d(lam) = min_y L(y, lam) = offset + kappa . lam - f(lam)^T H(lam)^-1 f(lam)
+
+bounds the optimum from below (weak duality: ``L(y, lam) = |y|**2 + offset`` at every
+feasible ``y``). At a KKT point with ``H(lam) >= 0`` the bound is attained
+(:func:`dual_bound` then takes ``L(y, lam)`` there, less the allowance of the certificate
+tolerance). Elsewhere the bound is maximised over rays ``lam = rho e`` of fixed unit
+directions ``e``: with the singular value decomposition ``G_e = sum e_i B_i = U S V^T``
+(``B_i`` the lower-left blocks of ``Q_i``), ``H(rho e)`` splits into ``2 x 2`` blocks
+``[[1, s_j], [s_j, 1]]``, ``s_j = rho S_j``, and along the ray
+
+    d(rho e) = offset + rho kappa . e
+               - rho**2 sum_j ((p_j - q_j)**2 + 2 (1 - s_j) p_j q_j) / ((1 - s_j)(1 + s_j))
+
+with ``p = V^T f_a(e)``, ``q = U^T f_b(e)``, for ``0 <= rho < 1 / S_1``. The bound is the
+largest value on a grid of directions and of ``rho`` (dense towards the boundary
+``rho S_1 = 1``, where a duality gap puts the maximum), refined twice around the best
+point (order 2: in angle and radius; other orders: in radius). Every evaluated point lies
+inside the region, so the result is a valid bound whatever the grid; the grid only
+decides how tight it is.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+
+from .._validation import FloatArray
+from ._kkt_starts import _directions
+from ._legendre import EndConditionMaps
+from ._min_energy_newton import CERTIFICATE_TOL
+from ._reduced import ReducedBatch, constraint_blocks
+
+__all__ = ["GAP_TOL", "dual_bound", "relative_gap"]
+
+#: A plan is reported ``certified`` when its relative gap to the dual lower bound is below this.
+GAP_TOL = 1e-9
+
+#: Directions of the coarse grid (order 2: equal angles; orders >= 3: fixed pseudo-random
+#: directions in +- pairs; order 1: the two of the line).
+N_DIRECTIONS = 48
+
+#: ``rho S_1 = 1 - 10**-e`` on this grid of ``e`` (and ``rho S_1`` from 0.02 to 0.9).
+_E_GRID = np.linspace(1.0, 9.0, 24)
+_T_LOW = np.linspace(0.05, 0.9, 12)
+
+#: Problems per chunk (the grid holds ``N_DIRECTIONS x 64 x n`` numbers per problem).
+_CHUNK = 64
+
+
+@lru_cache(maxsize=32)
+def _ray_grid(maps: EndConditionMaps) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Directions (D, k) and the SVD ``U`` (D, m, m), ``S`` (D, m), ``V`` (D, m, m) of ``G_e``."""
+    directions = np.asarray(_directions(maps.order, N_DIRECTIONS), dtype=np.float64)
+    return (directions, *_svd(maps, directions))
+
+
+def _svd(
+    maps: EndConditionMaps, directions: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    blocks = constraint_blocks(maps)
+    k, m, _ = blocks.shape
+    G = (directions.reshape(-1, k) @ blocks.reshape(k, m * m)).reshape(*directions.shape[:-1], m, m)
+    U, S, Vt = np.linalg.svd(G)
+    return U, S, np.swapaxes(Vt, -1, -2)
+
+
+def _ray_values(
+    f: FloatArray,
+    kappa: FloatArray,
+    offset: FloatArray,
+    e: FloatArray,
+    U: FloatArray,
+    S: FloatArray,
+    V: FloatArray,
+    eps1: FloatArray,
+) -> FloatArray:
+    """``d(rho e)`` at ``rho S_1 = 1 - eps1``.
+
+    ``f`` (P, k, n), ``kappa`` (P, k), ``offset`` (P,); directions ``e`` (P, D, k) with their
+    SVD ``U``, ``V`` (P, D, m, m), ``S`` (P, D, m); ``eps1`` (P, D, T). Returns (P, D, T).
+    """
+    m = U.shape[-1]
+    fe = np.einsum("pdk,pkn->pdn", e, f)
+    pa = np.einsum("pdm,pdmj->pdj", fe[..., :m], V)
+    qb = np.einsum("pdm,pdmj->pdj", fe[..., m:], U)
+    rho = (1.0 - eps1) / np.maximum(S[..., :1], 1e-300)  # (P, D, T)
+    s = rho[..., None] * S[:, :, None, :]  # (P, D, T, m)
+    one_minus = 1.0 - s
+    one_minus[..., 0] = eps1
+    num = (pa - qb)[:, :, None, :] ** 2 + 2.0 * one_minus * (pa * qb)[:, :, None, :]
+    quad = np.sum(num / (one_minus * (1.0 + s)), axis=-1)
+    ke = np.einsum("pdk,pk->pd", e, kappa)
+    return np.asarray(offset[:, None, None] + rho * ke[:, :, None] - rho**2 * quad)
+
+
+def _eps_grid() -> FloatArray:
+    return np.concatenate([1.0 - _T_LOW, 10.0**-_E_GRID])
+
+
+def _ray_bound(
+    maps: EndConditionMaps, f: FloatArray, kappa: FloatArray, offset: FloatArray
+) -> FloatArray:
+    """The refined grid maximum of the module docstring for P problems: (P,)."""
+    P = kappa.shape[0]
+    dirs, U, S, V = _ray_grid(maps)
+    D = dirs.shape[0]
+    eps = np.broadcast_to(_eps_grid(), (P, D, _eps_grid().size))
+    e = np.broadcast_to(dirs, (P, D, maps.order))
+    with np.errstate(all="ignore"):
+        Ub, Sb, Vb = (np.broadcast_to(a, (P, *a.shape)) for a in (U, S, V))
+        vals = _ray_values(f, kappa, offset, e, Ub, Sb, Vb, eps)
+        vals = np.where(np.isfinite(vals), vals, -np.inf)
+        flat = vals.reshape(P, -1).argmax(axis=1)
+        best = vals.reshape(P, -1)[np.arange(P), flat]
+        di, ti = np.divmod(flat, eps.shape[2])
+        log_eps = -np.log10(eps[np.arange(P), di, ti])
+        width_e = 1.0
+        if maps.order == 2:
+            angle = np.arctan2(dirs[di, 1], dirs[di, 0])
+            width_a = 2.0 * np.pi / D
+        for _ in range(2):
+            offs_e = np.linspace(-width_e, width_e, 9)
+            le = np.clip(log_eps[:, None] + offs_e, 1e-3, 15.0)
+            if maps.order == 2:
+                a = angle[:, None] + np.linspace(-width_a, width_a, 9)
+                e_loc = np.stack([np.cos(a), np.sin(a)], axis=-1)  # (P, 9, 2)
+                Ul, Sl, Vl = _svd(maps, e_loc)
+            else:
+                e_loc = np.broadcast_to(dirs[di][:, None, :], (P, 1, maps.order))
+                Ul, Sl, Vl = _svd(maps, e_loc)
+            eps_loc = np.broadcast_to(10.0 ** -le[:, None, :], (P, e_loc.shape[1], le.shape[1]))
+            v = _ray_values(f, kappa, offset, e_loc, Ul, Sl, Vl, np.ascontiguousarray(eps_loc))
+            v = np.where(np.isfinite(v), v, -np.inf)
+            fl = v.reshape(P, -1).argmax(axis=1)
+            cand = v.reshape(P, -1)[np.arange(P), fl]
+            dj, tj = np.divmod(fl, le.shape[1])
+            better = cand > best
+            best = np.where(better, cand, best)
+            log_eps = np.where(better, le[np.arange(P), tj], log_eps)
+            if maps.order == 2:
+                angle = np.where(better, a[np.arange(P), dj], angle)
+                width_a /= 4.0
+            width_e /= 4.0
+    return np.maximum(best, offset)  # lam = 0 gives offset itself
+
+
+def dual_bound(
+    maps: EndConditionMaps,
+    reduced: ReducedBatch,
+    y: FloatArray,
+    lam: FloatArray,
+    margin: FloatArray,
+    ok: np.ndarray,
+) -> FloatArray:
+    """Lower bound on ``|y|**2 + offset`` over the feasible set, per problem: (N,).
+
+    Where the chosen KKT point ``(y, lam)`` has ``H(lam) >= -CERTIFICATE_TOL``:
+    ``L(y, lam) - 4 max(0, -margin) |y|**2`` (the attained dual bound, less the
+    certificate's allowance); elsewhere the ray maximum of the module docstring.
+    """
+    N = len(reduced)
+    out = np.empty(N)
+    cert = ok & (margin >= -CERTIFICATE_TOL)
+    if cert.any():
+        i = np.flatnonzero(cert)
+        yi, li = y[i], lam[i]
+        Qy = np.einsum("kab,pb->pka", reduced.Q, yi)
+        c = np.einsum("pka,pa->pk", Qy + 2.0 * reduced.f[i], yi) + reduced.kappa[i]
+        yy = np.square(yi).sum(axis=1)
+        out[i] = yy + reduced.offset[i] + np.sum(li * c, axis=1)
+        out[i] -= 4.0 * np.maximum(0.0, -margin[i]) * yy
+    rest = np.flatnonzero(~cert)
+    for lo in range(0, rest.size, _CHUNK):
+        j = rest[lo : lo + _CHUNK]
+        out[j] = _ray_bound(maps, reduced.f[j], reduced.kappa[j], reduced.offset[j])
+    return out
+
+
+def relative_gap(objective: FloatArray, lower: FloatArray) -> FloatArray:
+    """``max(0, (E - bound) / E)`` (0 where ``E = 0``)."""
+    with np.errstate(all="ignore"):
+        gap = np.where(objective > 0.0, (objective - lower) / objective, 0.0)
+    return np.asarray(np.maximum(gap, 0.0), dtype=np.float64)
