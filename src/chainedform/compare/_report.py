@@ -7,6 +7,7 @@ import math
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass, field, fields
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -71,20 +72,34 @@ class CampaignResult:
     records: tuple[RunRecord, ...]
     settings: dict[str, Any] = field(default_factory=dict)
 
+    def _comparable(self, r: RunRecord) -> bool:
+        """An ``ok`` run that planned over its problem's duration (energies over other
+        durations, such as the shortest motions, are not comparable)."""
+        if r.status != "ok":
+            return False
+        duration = self._durations[r.problem]
+        return abs(r.duration - duration) <= 1e-9 * max(1.0, abs(duration))
+
+    @cached_property
+    def _durations(self) -> dict[int, float]:
+        return {p.index: p.duration for p in self.problems}
+
     def best_energy(self) -> dict[int, float]:
-        """Lowest energy of an ``ok`` run per problem index (NaN when none succeeded)."""
+        """Lowest energy per problem index of the ``ok`` runs over the problem's duration
+        (NaN when none succeeded)."""
         best: dict[int, float] = {p.index: math.inf for p in self.problems}
         for r in self.records:
-            if r.status == "ok":
+            if self._comparable(r):
                 best[r.problem] = min(best[r.problem], r.energy)
         return {k: (v if math.isfinite(v) else math.nan) for k, v in best.items()}
 
     def energy_ratios(self) -> dict[str, np.ndarray]:
-        """Per method, ``energy / best energy`` of its ``ok`` runs, shape ``(n_ok,)``."""
+        """Per method, ``energy / best energy`` of its ``ok`` runs over the problem's
+        duration, shape ``(n,)`` (empty for methods that choose their own duration)."""
         best = self.best_energy()
         out: dict[str, list[float]] = {m: [] for m in self.methods}
         for r in self.records:
-            if r.status == "ok" and best[r.problem] > 0:
+            if self._comparable(r) and best[r.problem] > 0:
                 out[r.method].append(r.energy / best[r.problem])
         return {m: np.asarray(v, dtype=np.float64) for m, v in out.items()}
 
@@ -164,7 +179,7 @@ class CampaignResult:
             for r in self.records:
                 row = r.as_row()
                 b = best[r.problem]
-                row["energy_ratio"] = r.energy / b if r.status == "ok" and b > 0 else math.nan
+                row["energy_ratio"] = r.energy / b if self._comparable(r) and b > 0 else math.nan
                 p = by_index[r.problem]
                 row["problem_duration"] = p.duration
                 row["start"] = " ".join(repr(float(v)) for v in p.start)
