@@ -61,6 +61,9 @@ class BatchPlan:
         The planner's verification (as :attr:`Plan.status <chainedform.Plan.status>`;
         ``end_error`` and ``relative_error`` are the largest over the batch), which
         ``batch[i]`` carries too.
+    goal : ndarray, shape (N, n_states) or (N, length), optional
+        The goals planned for; ``batch[i].meta["goal"]`` is goal ``i`` (as in the plan of
+        the problem alone).
     """
 
     start: FloatArray
@@ -71,6 +74,7 @@ class BatchPlan:
     meta: dict[str, Any] | None = None
     model: ChainedForm = SECOND_ORDER
     status: dict[str, Any] | None = None
+    goal: FloatArray | None = None
 
     def __post_init__(self) -> None:
         start = as_float_array(self.start, "start")
@@ -114,6 +118,7 @@ class BatchPlan:
         meta: dict[str, Any] | None,
         model: ChainedForm,
         status: dict[str, Any] | None = None,
+        goal: FloatArray | None = None,
     ) -> BatchPlan:
         """Build without validation, for planners whose arrays are already checked.
 
@@ -135,6 +140,7 @@ class BatchPlan:
             meta=meta,
             model=model,
             status=status,
+            goal=goal,
         )
         return batch
 
@@ -335,6 +341,9 @@ class BatchPlan:
                 segments.append(Phase(self.moving[k], t, dur, disp, prof, self.model.order))
                 t += dur
         meta = None if self.meta is None else dict(self.meta)
+        if self.goal is not None:
+            goal = self.model.state(self.goal[i], "goal")
+            meta = {**(meta or {}), "goal": goal.tolist()}
         status = None if self.status is None else dict(self.status)
         return Plan(self.start[i], tuple(segments), meta=meta, model=self.model, status=status)
 

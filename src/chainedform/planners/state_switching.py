@@ -456,6 +456,7 @@ def _batch(
         meta,
         problem.model,
         _batch_landing(p0, pf, disp),
+        pf,
     )
 
 
