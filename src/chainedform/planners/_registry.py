@@ -10,6 +10,7 @@ and calls it.
 from __future__ import annotations
 
 import difflib
+import importlib
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, overload
@@ -89,6 +90,18 @@ class PlannerSpec:
 
 
 _METHODS: dict[str, PlannerSpec] = {}
+#: The modules of the built-in methods, imported (and so registered) on the first lookup:
+#: importing them costs more than the rest of ``import chainedform``.
+_BUILTIN_MODULES = ("holonomy", "min_energy", "min_time", "murray_sastry", "ocp", "state_switching")
+_builtins_loaded = False
+
+
+def _load_builtins() -> None:
+    global _builtins_loaded
+    if not _builtins_loaded:
+        _builtins_loaded = True  # first: the modules register themselves through this module
+        for module in _BUILTIN_MODULES:
+            importlib.import_module(f"{__package__}.{module}")
 
 
 def register_method(
@@ -104,6 +117,7 @@ def register_method(
     Methods for other chained forms, or that want a validated problem, use
     :func:`register_planner`.
     """
+    _load_builtins()
     if name in _METHODS:
         raise ValueError(f"a planning method named {name!r} is already registered")
     caps = Capabilities(models=PAPER_MODEL, batch=PAPER_MODEL if batch else Capabilities().batch)
@@ -134,6 +148,7 @@ def register_planner(
         What it supports; :func:`plan` refuses everything else.
     summary : str
     """
+    _load_builtins()
     if name in _METHODS:
         raise ValueError(f"a planning method named {name!r} is already registered")
 
@@ -157,6 +172,7 @@ def register_planner(
 
 def available_methods() -> tuple[str, ...]:
     """Names of the registered planning methods."""
+    _load_builtins()
     return tuple(sorted(_METHODS))
 
 
@@ -191,6 +207,7 @@ def methods(model: ChainedForm | None = None) -> MethodTable:
 
 def get_method(name: str) -> PlannerSpec:
     """The spec registered under ``name``; ``ValueError`` listing the choices otherwise."""
+    _load_builtins()
     try:
         return _METHODS[name]
     except (KeyError, TypeError):
