@@ -46,6 +46,19 @@ from chainedform.errors import SolverError
 
 PAPER_IPOPT = 3.869  # the published IPOPT optimum (N = 400, zero guess)
 
+DOCS = Path(__file__).resolve().parents[1] / "docs" / "min_energy.md"
+BEGIN, END = "<!-- benchmark table: begin -->", "<!-- benchmark table: end -->"
+
+
+def write_docs(page: Path, table: str) -> None:
+    """Replace the text between the benchmark markers of ``page`` by ``table``."""
+    text = page.read_text()
+    if BEGIN not in text or END not in text:
+        raise SystemExit(f"{page} lacks the markers {BEGIN!r} and {END!r}")
+    head, rest = text.split(BEGIN, 1)
+    _, tail = rest.split(END, 1)
+    page.write_text(f"{head}{BEGIN}\n{table}\n{END}{tail}")
+
 
 def make_problems(n: int, seed: int) -> list[tuple[np.ndarray, np.ndarray, float]]:
     """Seeded random problems ``(start (6,), goal (6,), T)``."""
@@ -149,6 +162,13 @@ def main() -> None:
     parser.add_argument("--batch", type=int, default=1000 if quick else 10000)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=None, help="also write the table here")
+    parser.add_argument(
+        "--docs",
+        type=Path,
+        default=None if quick else DOCS,
+        help="replace the table between the benchmark markers of this page "
+        "(default docs/min_energy.md; not in quick mode)",
+    )
     args = parser.parse_args()
 
     problems = campaign_problems(args.campaign, args.seed) + make_problems(args.problems, args.seed)
@@ -256,13 +276,15 @@ def main() -> None:
         f"| max end error, closed form | {max(end_errors):.2e} | |",
         f"| max end error, simulated (first {len(sim_errors)}) | {max(sim_errors):.2e} | |",
     ]
-    lines += ["", "## Other models", "", *model_rows(args.model_problems, args.seed)]
-    text = "\n".join(lines)
+    lines_models = ["### Other models", "", *model_rows(args.model_problems, args.seed)]
+    text = "\n".join([*lines, "", *lines_models])
     print(text)
     for msg in failures[:5]:
         print("failure:", msg)
     if args.out is not None:
         args.out.write_text(text + "\n")
+    if args.docs is not None:
+        write_docs(args.docs, "\n".join(lines[1:]).strip() + "\n\n" + "\n".join(lines_models))
 
 
 if __name__ == "__main__":

@@ -233,7 +233,7 @@ def test_cli_plan_option_and_checks_before_planning(
         *("plan", "--start", "3,0.5,1", "--goal", "0,0,0", "--method", "min_energy"),
         *("--total-duration", "4", "--option", "n_coefficients=8", "--json", str(out_json)),
     )
-    assert code == 0 and "polynomial" in out
+    assert code == 0 and "u (2 pieces)" in out  # one polynomial on two pieces
     assert cf.load_plan(out_json).meta["n_coefficients"] == 8  # type: ignore[index]
     csv = tmp_path / "t.csv"
     code, out, err = run(

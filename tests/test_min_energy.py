@@ -120,7 +120,7 @@ def test_power_series_conversion_is_accurate(K):
 
 def test_paper_example_energy_and_landing():
     p = cf.plan(PAPER_START, (0, 0, 0), method="min_energy", total_duration=4.0)
-    assert len(p.segments) == 1 and isinstance(p.segments[0], cf.PolynomialSegment)
+    assert len(p.segments) == 2 and all(isinstance(s, cf.PolynomialSegment) for s in p.segments)
     # The exact energy of the segment equals the coefficient norm; both are the optimum.
     assert p.energy() == pytest.approx(PAPER_ENERGY_K8, rel=1e-10)
     assert p.meta["energy"] == pytest.approx(PAPER_ENERGY_K8, rel=1e-12)

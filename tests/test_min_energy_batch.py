@@ -67,19 +67,19 @@ def test_batch_evaluation_matches_its_plans():
     t = np.linspace(0.0, 3.0, 9)
     states, inputs = batch.states(t), batch.inputs(t)
     energy, peaks = batch.energy(), batch.peak_inputs()
-    # The vectorised flow sums the power series in another order than the plan's flow:
-    # rounding of the K = 8 power series (coefficients ~1e4) reaches ~1e-9 absolute.
-    np.testing.assert_allclose(batch.final_state, zf, rtol=0, atol=1e-8)
+    # The vectorised flow sums the local power series in another order than the plan's
+    # flow: both round at ~1e-12 of the problem's scale (positions up to 2 here).
+    np.testing.assert_allclose(batch.final_state, zf, rtol=0, atol=1e-10)
     for i in range(len(batch)):
         plan = batch[i]
         if not plan.segments:
             np.testing.assert_array_equal(states[i], np.broadcast_to(z0[i], states[i].shape))
             assert energy[i] == 0.0 and not inputs[i].any()
             continue
-        np.testing.assert_allclose(states[i], plan.states(t), rtol=0, atol=1e-8)
+        np.testing.assert_allclose(states[i], plan.states(t), rtol=0, atol=1e-10)
         np.testing.assert_allclose(inputs[i], plan.inputs(t), rtol=1e-12, atol=1e-12)
-        # Squaring the power series rounds at ~1e-11 relative for K = 8, in either order.
-        assert energy[i] == pytest.approx(plan.energy(), rel=1e-9)
+        # Squaring the local power series rounds at ~1e-13 relative, in either order.
+        assert energy[i] == pytest.approx(plan.energy(), rel=1e-11)
         np.testing.assert_allclose(peaks[i], plan.peak_inputs(), rtol=1e-12)
         assert batch.duration[i] == plan.duration == 3.0
 
@@ -93,7 +93,7 @@ def test_batch_on_other_orders(order):
     for i in (0, 2, 5):
         scalar = cf.plan(z0[i], zf[i], model=model, method="min_energy")
         assert _rel(batch[i].meta["legendre_u1"], scalar.meta["legendre_u1"]) <= 1e-12
-        np.testing.assert_allclose(batch[i].final_state, zf[i], rtol=0, atol=1e-8)
+        np.testing.assert_allclose(batch[i].final_state, zf[i], rtol=0, atol=1e-10)
 
 
 def test_every_plan_reports_its_lower_bound_and_gap():
@@ -183,7 +183,9 @@ def test_lower_bound_holds_against_the_dense_search_and_is_tight_for_order_one()
             continue
         problem = reduce_problem(maps, z0[i], zf[i], 4.0)
         angles = np.linspace(0.0, 2.0 * np.pi, 24, endpoint=False)
-        polar = np.array([[r * np.cos(t), r * np.sin(t)] for r in (10, 40, 100, 300) for t in angles])
+        polar = np.array(
+            [[r * np.cos(t), r * np.sin(t)] for r in (10, 40, 100, 300) for t in angles]
+        )
         lam, y = start_points(problem, maps, polar, boundary_starts(problem, maps, n_angles=48))
         dense = solve_kkt(problem, lam, y, max_iter=60)
         assert dense is not None

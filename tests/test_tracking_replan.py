@@ -68,8 +68,8 @@ def test_switch_and_threshold_triggers(hover):
         replanning=Replanning(on_switch=True, budget=2, tolerance=1e-12),
     )
     # The first replan comes at the plan's first switch; the new (min_energy) plan is one
-    # polynomial segment without switches, so the next decision is at its end.
-    assert [e.trigger for e in switches.events] == ["switch", "end"]
+    # polynomial on two pieces, so the next decision is at the boundary of its pieces.
+    assert [e.trigger for e in switches.events] == ["switch", "switch"]
     assert switches.events[0].time == pytest.approx(hover.plan.switch_times[0], abs=1e-12)
     assert switches.references[1].t_end == pytest.approx(
         switches.events[0].time + max(hover.duration, hover.t_end - switches.events[0].time)

@@ -221,61 +221,69 @@ def solve_length3(
     y = np.zeros((N, n))
     lam = np.zeros((N, k))
     residual = np.full(N, np.inf)
+    margin = np.full(N, -np.inf)
     if done.any():
         idx = np.flatnonzero(done)
-        yp, lp, res, ok = _polished_certified(
+        yp, lp, res, mp, ok = _polished_certified(
             reduced, idx, one.y[cert_rows[idx]], one.lam[cert_rows[idx]]
         )
-        y[idx], lam[idx], residual[idx] = yp, lp, res
+        y[idx], lam[idx], residual[idx], margin[idx] = yp, lp, res, mp
         done[idx[~ok]] = False
         stage[idx[~ok]] = 0
     left = np.flatnonzero(~done)
-    if left.size:
-        # Stage 2: new starts, plus the unfinished rows of stage 1 with their budget left.
-        carry = (one.status == EXHAUSTED) & ~done[pid1]
-        pid2, lam2, y2 = _main_rows(maps, reduced, left)
-        pid_c = np.concatenate([pid1[carry], pid2])
-        lam_c = np.concatenate([one.lam[carry], lam2])
-        y_c = np.concatenate([one.y[carry], y2])
-        budget = np.concatenate(
-            [
-                np.full(int(carry.sum()), SEARCH_ITERATIONS - CERTIFY_ITERATIONS),
-                np.full(pid2.size, SEARCH_ITERATIONS),
-            ]
-        )
-        order = np.argsort(pid_c, kind="stable")
-        pid_c, lam_c, y_c, budget = pid_c[order], lam_c[order], y_c[order], budget[order]
-        two = newton_rows(
-            Q, f, kappa, pid_c, lam_c, y_c, max_iter=SEARCH_ITERATIONS, rtol=SEARCH_RTOL,
-            certify=True, n_problems=N, budget=budget,
+    if not left.size:  # every problem certified in stage 1
+        n_converged = np.bincount(pid1[one.status == CONVERGED], minlength=N)
+        objective = np.square(y).sum(axis=1) + reduced.offset
+        lower = np.minimum(dual_bound(maps, reduced, y, lam, margin, done), objective)
+        return Length3Solution(
+            reduced, done, y, lam, objective, residual, margin, lower, stage, n_starts,
+            n_converged,
         )  # fmt: skip
-        n_starts += np.bincount(pid2, minlength=N)
-        stage[left] = 2
-        pids.append(pid_c)
-        ys.append(two.y)
-        lams.append(two.lam)
-        conv.append(two.status == CONVERGED)
-        # Problems with nothing converged yet: the full start set (order 2), then the
-        # denser fallback grid with more iterations.
-        fallbacks = [(False, SEARCH_ITERATIONS)] if k == 2 else []
-        for fallback, iters in [*fallbacks, (True, 60)]:
-            got = np.zeros(N, dtype=bool)
-            for p_, c_ in zip(pids, conv, strict=True):
-                got[p_[c_]] = True
-            lost = np.flatnonzero(~got & ~done)
-            if not lost.size:
-                break
-            pid3, lam3, y3 = _search_rows(maps, reduced, lost, fallback)
-            three = newton_rows(
-                Q, f, kappa, pid3, lam3, y3, max_iter=iters, rtol=SEARCH_RTOL,
-                certify=True, n_problems=N,
-            )  # fmt: skip
-            n_starts += np.bincount(pid3, minlength=N)
-            stage[lost] = 3
-            pids.append(pid3)
-            ys.append(three.y)
-            lams.append(three.lam)
-            conv.append(three.status == CONVERGED)
+    # Stage 2: new starts, plus the unfinished rows of stage 1 with their budget left.
+    carry = (one.status == EXHAUSTED) & ~done[pid1]
+    pid2, lam2, y2 = _main_rows(maps, reduced, left)
+    pid_c = np.concatenate([pid1[carry], pid2])
+    lam_c = np.concatenate([one.lam[carry], lam2])
+    y_c = np.concatenate([one.y[carry], y2])
+    budget = np.concatenate(
+        [
+            np.full(int(carry.sum()), SEARCH_ITERATIONS - CERTIFY_ITERATIONS),
+            np.full(pid2.size, SEARCH_ITERATIONS),
+        ]
+    )
+    order = np.argsort(pid_c, kind="stable")
+    pid_c, lam_c, y_c, budget = pid_c[order], lam_c[order], y_c[order], budget[order]
+    two = newton_rows(
+        Q, f, kappa, pid_c, lam_c, y_c, max_iter=SEARCH_ITERATIONS, rtol=SEARCH_RTOL,
+        certify=True, n_problems=N, budget=budget,
+    )  # fmt: skip
+    n_starts += np.bincount(pid2, minlength=N)
+    stage[left] = 2
+    pids.append(pid_c)
+    ys.append(two.y)
+    lams.append(two.lam)
+    conv.append(two.status == CONVERGED)
+    # Problems with nothing converged yet: the full start set (order 2), then the
+    # denser fallback grid with more iterations.
+    fallbacks = [(False, SEARCH_ITERATIONS)] if k == 2 else []
+    for fallback, iters in [*fallbacks, (True, 60)]:
+        got = np.zeros(N, dtype=bool)
+        for p_, c_ in zip(pids, conv, strict=True):
+            got[p_[c_]] = True
+        lost = np.flatnonzero(~got & ~done)
+        if not lost.size:
+            break
+        pid3, lam3, y3 = _search_rows(maps, reduced, lost, fallback)
+        three = newton_rows(
+            Q, f, kappa, pid3, lam3, y3, max_iter=iters, rtol=SEARCH_RTOL,
+            certify=True, n_problems=N,
+        )  # fmt: skip
+        n_starts += np.bincount(pid3, minlength=N)
+        stage[lost] = 3
+        pids.append(pid3)
+        ys.append(three.y)
+        lams.append(three.lam)
+        conv.append(three.status == CONVERGED)
     all_pid, all_y = np.concatenate(pids), np.concatenate(ys)
     all_lam, all_conv = np.concatenate(lams), np.concatenate(conv)
     n_converged = np.bincount(all_pid[all_conv], minlength=N)
@@ -290,9 +298,8 @@ def solve_length3(
         y[sel], lam[sel], residual[sel] = polish_rows(
             Q, f[sel], kappa[sel], all_y[chosen[sel]], all_lam[chosen[sel]]
         )
-    margin = np.full(N, -np.inf)
-    if ok.any():
-        margin[ok] = margins(Q, lam[ok])
+    if sel.size:
+        margin[sel] = margins(Q, lam[sel])
     objective = np.square(y).sum(axis=1) + reduced.offset
     # The plan's own energy bounds the optimum from above: a bound above it is rounding.
     lower = np.minimum(dual_bound(maps, reduced, y, lam, margin, ok), objective)
@@ -303,10 +310,12 @@ def solve_length3(
 
 def _polished_certified(
     reduced: ReducedBatch, idx: np.ndarray, y: FloatArray, lam: FloatArray
-) -> tuple[FloatArray, FloatArray, FloatArray, np.ndarray]:
-    """The certified stage-1 points of problems ``idx`` polished, and whether they still
-    pass: residual within ``1e-12 (1 + max abs(kappa) + |y|**2)`` and ``H(lam) >= 0``."""
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, np.ndarray]:
+    """The certified stage-1 points of problems ``idx`` polished, their margins, and whether
+    they still pass: residual within ``1e-12 (1 + max abs(kappa) + |y|**2)`` and
+    ``H(lam) >= 0``."""
     Q, f, kappa = reduced.Q, reduced.f[idx], reduced.kappa[idx]
     yp, lp, res = polish_rows(Q, f, kappa, y, lam)
     tol = 1e-12 * (1.0 + np.abs(kappa).max(axis=1) + np.square(yp).sum(axis=1))
-    return yp, lp, res, np.asarray((res <= tol) & (margins(Q, lp) >= -CERTIFICATE_TOL))
+    mp = margins(Q, lp)
+    return yp, lp, res, mp, np.asarray((res <= tol) & (mp >= -CERTIFICATE_TOL))

@@ -30,9 +30,9 @@ of their first three coordinates, a relaxation), the relative ``gap`` to it and
 arrays give a :class:`~chainedform.PolynomialBatchPlan` whose ``batch[i]`` equals the
 scalar plan.
 
-Derivation: ``docs/min_energy.md``. The result is one
-:class:`~chainedform.PolynomialSegment` (length 3, orders 1 and 2) or a few (otherwise:
-the same polynomial on equal pieces, whose local power series stay well conditioned),
+Derivation: ``docs/min_energy.md``. The result is the same polynomial on 2 (length 3,
+orders 1 and 2) or 8 equal :class:`~chainedform.PolynomialSegment` pieces, whose local power
+series stay well conditioned,
 whose exact flow lands on the goal; from any start state to any goal state.
 """
 
@@ -145,9 +145,16 @@ def _empty_meta(goal: FloatArray, T: float, K: int) -> dict[str, Any]:
     }
 
 
+#: Pieces of the plan on chains of length 3 of orders 1 and 2: the same polynomial on two
+#: halves. On one piece the power series of a degree-7 polynomial (coefficients up to 6e4
+#: times the Legendre ones) leaves end errors up to 1e-9 of the problem's scale; on halves
+#: the local series are 2**7 times smaller and the flow is exact to ~2e-12.
+SHORT_CHAIN_PIECES = 2
+
+
 def _pieces(model: ChainedForm) -> int:
-    """Pieces of the plan: one for chains of length 3 and orders 1, 2; else 8."""
-    return 1 if model.length == 3 and model.order <= 2 else LONG_CHAIN_PIECES
+    """Pieces of the plan: 2 for chains of length 3 and orders 1, 2; else 8."""
+    return SHORT_CHAIN_PIECES if model.length == 3 and model.order <= 2 else LONG_CHAIN_PIECES
 
 
 def _piece_coefficients(
@@ -310,8 +317,8 @@ def min_energy(
     Returns
     -------
     Plan
-        :class:`~chainedform.PolynomialSegment` segments on ``[0, T]`` (one for chains
-        of length 3 and orders 1, 2; otherwise the same polynomials on 8 equal pieces); empty
+        :class:`~chainedform.PolynomialSegment` segments on ``[0, T]``: the same
+        polynomials on 2 equal pieces (chains of length 3, orders 1 and 2) or 8; empty
         when the start is the goal. ``meta`` holds ``method``, ``goal``, the options,
         ``energy``, the orthonormal Legendre coefficients ``legendre_u1`` /
         ``legendre_u2`` (input units: ``u(t) = sum c_k sqrt(2k+1) P_k(2t/T - 1)``), the
