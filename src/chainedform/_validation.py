@@ -123,11 +123,10 @@ def magnitude_float(value: Any, name: str, *, nonzero: bool = True) -> float:
 
 def check_magnitudes(arr: FloatArray, name: str) -> None:
     """``ValueError`` if a state component exceeds ``MAX_MAGNITUDE`` in magnitude."""
-    big = (
-        float(np.max(np.abs(arr), initial=0.0))
-        if arr.size > 16
-        else max(map(abs, arr.ravel().tolist()), default=0.0)
-    )
+    if arr.size > 16:  # two reductions, no temporary array of magnitudes
+        big = max(float(arr.max()), -float(arr.min()))
+    else:
+        big = max(map(abs, arr.ravel().tolist()), default=0.0)
     if big > MAX_MAGNITUDE:
         raise ValueError(
             f"{name} has a component of magnitude {big:.3g}, beyond the representable range "

@@ -12,7 +12,7 @@ the paper is ``order=2, length=3``: ``z = (z1..z6) = (xi1, xi2, xi3, xi1', xi2',
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -40,6 +40,7 @@ class ChainedForm:
 
     order: int = 2
     length: int = 3
+    _zero_derivatives: tuple[float, ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         for name, low in (("order", 1), ("length", 3)):
@@ -49,6 +50,8 @@ class ChainedForm:
             if value < low:
                 raise ValueError(f"ChainedForm {name} must be an integer >= {low}, got {value!r}")
             object.__setattr__(self, name, int(value))
+        # The zero derivatives that complete positions to a state (the scalar planning path).
+        object.__setattr__(self, "_zero_derivatives", (0.0,) * (self.order - 1) * self.length)
 
     def __str__(self) -> str:
         return f"ChainedForm(order={self.order}, length={self.length})"
@@ -89,11 +92,11 @@ class ChainedForm:
             A new array (positions are completed with zero derivatives).
         """
         n = self.length
-        if (type(value) is list or type(value) is tuple) and not at_rest:
-            # One state from Python numbers: the scalar planning path.
-            size = len(value)
-            if size == n and n != self.n_states and finite_real_list(value):
-                return np.array([*value, *(0.0,) * (self.n_states - n)], dtype=np.float64)
+        if (type(value) is list or type(value) is tuple) and len(value) == n and not at_rest:
+            # Positions from Python numbers: the scalar planning path.
+            zeros = self._zero_derivatives
+            if zeros and finite_real_list(value):
+                return np.array([*value, *zeros], dtype=np.float64)
         arr = as_float_array(value, name)
         if arr.ndim == 1 and not at_rest:  # one state: the scalar planning path
             if arr.shape[0] == self.n_states:

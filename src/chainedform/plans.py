@@ -148,14 +148,13 @@ class Plan:
         """
         plan = object.__new__(cls)
         start.setflags(write=False)
-        plan.__dict__.update(
-            start=start,
-            segments=segments,
-            t0=float(segments[0].start) if segments else 0.0,
-            meta=meta,
-            model=model,
-            status=None,
-        )
+        fields = plan.__dict__  # item stores: cheaper than update() with keywords
+        fields["start"] = start
+        fields["segments"] = segments
+        fields["t0"] = float(segments[0].start) if segments else 0.0
+        fields["meta"] = meta
+        fields["model"] = model
+        fields["status"] = None
         return plan
 
     def _record_status(self, status: dict[str, Any]) -> None:

@@ -159,10 +159,16 @@ class Problem:
     max_input: tuple[float, float] | None = None
     max_abs_xi2: float | None = None
     _rest: tuple[bool, bool] = field(init=False, repr=False)
+    _values: tuple[tuple[float, ...], tuple[float, ...]] | None = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         n = self.model.length
         object.__setattr__(self, "_rest", (_at_rest(self.start, n), _at_rest(self.goal, n)))
+        single = self.start.ndim == 1 and self.goal.ndim == 1
+        values = (tuple(self.start.tolist()), tuple(self.goal.tolist())) if single else None
+        object.__setattr__(self, "_values", values)
+        if values is not None:
+            object.__setattr__(self, "_size", max(map(abs, values[0] + values[1])))
 
     @classmethod
     def build(
@@ -192,38 +198,45 @@ class Problem:
         ValueError, TypeError
             Naming the argument and what it needs.
         """
-        m = as_model(model)
-        z0 = _boundary(m, start, "start")
-        zf = _boundary(m, goal, "goal")
-        if z0.ndim != 1 or zf.ndim != 1:
-            z0, zf = _batch_states(m, z0, zf)
-        if z0.ndim == 1:  # one problem: checks on Python floats (the scalar hot path)
-            v0, vf = z0.tolist(), zf.tolist()
-            if max(map(abs, v0)) > MAX_MAGNITUDE or max(map(abs, vf)) > MAX_MAGNITUDE:
-                check_magnitudes(z0, "start")
-                check_magnitudes(zf, "goal")
-            n = m.length
-            rest = (not any(v0[n:]), not any(vf[n:]))
-        else:
-            check_magnitudes(z0, "start")
-            check_magnitudes(zf, "goal")
-            rest = (_at_rest(z0, m.length), _at_rest(zf, m.length))
-        z0.flags.writeable = False
-        zf.flags.writeable = False
+        m = SECOND_ORDER if model is None else as_model(model)
+        # positions as Python numbers (the scalar hot path) go to the model directly
+        z0 = m.state(start, "start") if type(start) is list else _boundary(m, start, "start")
+        zf = m.state(goal, "goal") if type(goal) is list else _boundary(m, goal, "goal")
         problem = object.__new__(cls)  # validated here: the dataclass constructor trusts
         fields = problem.__dict__
-        fields.update(
-            model=m,
-            total_duration=(
-                None if total_duration is None else duration_float(total_duration, "total_duration")
-            ),
-            max_input=None if max_input is None else input_bounds(max_input),
-            max_abs_xi2=None if max_abs_xi2 is None else _xi2_bound(max_abs_xi2, z0, zf),
+        if z0.ndim == 1 and zf.ndim == 1:  # one problem: checks on Python floats (hot path)
+            v0, vf = tuple(z0.tolist()), tuple(zf.tolist())
+            size = max(max(map(abs, v0)), max(map(abs, vf)))
+            if size > MAX_MAGNITUDE:
+                check_magnitudes(z0, "start")
+                check_magnitudes(zf, "goal")
+            fields["_size"] = size
+            n = m.length
+            z0.setflags(write=False)
+            zf.setflags(write=False)
+            fields["start"] = z0
+            fields["goal"] = zf
+            fields["_rest"] = (not any(v0[n:]), not any(vf[n:]))
+            fields["_values"] = (v0, vf)
+        else:
+            z0, zf = _batch_states(m, z0, zf)
+            check_magnitudes(z0, "start")
+            check_magnitudes(zf, "goal")
+            z0.flags.writeable = False
+            zf.flags.writeable = False
+            fields["_values"] = None
+            if z0.shape[-1] == m.n_states:
+                fields.update(
+                    start=z0, goal=zf, _rest=(_at_rest(z0, m.length), _at_rest(zf, m.length))
+                )
+            else:  # a batch given as positions: full states are made on first use
+                fields.update(_positions=(z0, zf), _rest=(True, True))
+        fields["model"] = m
+        fields["total_duration"] = (
+            None if total_duration is None else duration_float(total_duration, "total_duration")
         )
-        if z0.shape[-1] == m.n_states:
-            fields.update(start=z0, goal=zf, _rest=rest)
-        else:  # a batch given as positions: full states are made on first use
-            fields.update(_positions=(z0, zf), _rest=(True, True))
+        fields["max_input"] = None if max_input is None else input_bounds(max_input)
+        fields["max_abs_xi2"] = None if max_abs_xi2 is None else _xi2_bound(max_abs_xi2, z0, zf)
         return problem
 
     def __getattr__(self, name: str) -> Any:
@@ -241,8 +254,34 @@ class Problem:
     @property
     def is_batch(self) -> bool:
         """Whether this is a batch of problems (``start`` of shape ``(N, n_states)``)."""
-        positions = self.__dict__.get("_positions")
-        return (self.start if positions is None else positions[0]).ndim == 2
+        return self._values is None
+
+    @property
+    def magnitude(self) -> float:
+        """The largest ``abs`` of a component of the start or the goal (one problem).
+
+        Raises
+        ------
+        ValueError
+            For a batch.
+        """
+        if self._values is None:
+            self.values  # noqa: B018 - raises its message
+        return self.__dict__["_size"]
+
+    @property
+    def values(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """``start`` and ``goal`` of one problem as Python floats (``n_states`` each).
+
+        Raises
+        ------
+        ValueError
+            For a batch (use ``start`` and ``goal``).
+        """
+        values = self._values
+        if values is None:
+            raise ValueError("a batch of problems has no single start and goal; index start/goal")
+        return values
 
     def __len__(self) -> int:
         return int(self.start_positions.shape[0]) if self.is_batch else 1

@@ -264,14 +264,13 @@ class Phase(SegmentBase):
         profile that supports ``order``. Planning builds several phases per call.
         """
         phase = object.__new__(cls)
-        phase.__dict__.update(
-            input=moving,
-            start=start,
-            duration=duration,
-            displacement=displacement,
-            profile=profile,
-            order=order,
-        )
+        fields = phase.__dict__  # item stores: cheaper than update() with keywords
+        fields["input"] = moving
+        fields["start"] = start
+        fields["duration"] = duration
+        fields["displacement"] = displacement
+        fields["profile"] = profile
+        fields["order"] = order
         return phase
 
     @property

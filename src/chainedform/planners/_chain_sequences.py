@@ -172,11 +172,12 @@ def _close_u2(steps: list[Step], xi2: float, target: float) -> float:
     return target
 
 
-def _moment_targets(start: FloatArray, goal: FloatArray) -> tuple[FloatArray, FloatArray]:
-    n = start.size
+def _moment_targets(start: list[float], goal: list[float]) -> tuple[list[float], list[float]]:
+    """Python floats in and out (a few numbers: Python beats numpy here)."""
+    n = len(start)
     d1 = goal[0] - start[0]
-    target = np.zeros(n - 1)
-    size = np.zeros(n - 1)
+    target = [0.0] * (n - 1)
+    size = [0.0] * (n - 1)
     for p in range(1, n - 1):
         terms = [goal[p + 1]]
         terms += [-start[p + 1 - m] * d1**m / math.factorial(m) for m in range(p)]
@@ -219,11 +220,11 @@ def first_order_sequence(start: ArrayLike, goal: ArrayLike, level: float = 1.0) 
     n = x0.size
     xf = _positions(goal, "goal", n)
     c = _level(level)
-    moments, sizes = _moment_targets(x0, xf)
+    a, b = x0.tolist(), xf.tolist()
+    target, size = _moment_targets(a, b)
     steps: list[Step] = []
-    xi2 = float(x0[1])
-    r = float(xf[0] - x0[0])
-    target, size = moments.tolist(), sizes.tolist()
+    xi2 = a[1]
+    r = b[0] - a[0]
     for q in range(1, n - 1):
         need = target[q]
         if abs(need) <= _NEGLIGIBLE * size[q]:
@@ -244,7 +245,7 @@ def first_order_sequence(start: ArrayLike, goal: ArrayLike, level: float = 1.0) 
     if r != 0.0:
         xi2 = _close_u2(steps, xi2, 0.0)
         steps.append((1, r))
-    _close_u2(steps, xi2, float(xf[1]))
+    _close_u2(steps, xi2, b[1])
     return tuple(steps)
 
 
@@ -282,7 +283,7 @@ def first_order_sequence_fewest_phases(
     rho = finite_float(spacing, "spacing")
     if rho == 0.0:
         raise ValueError("spacing must be non-zero")
-    target, _ = _moment_targets(x0, xf)
+    target = np.array(_moment_targets(x0.tolist(), xf.tolist())[0])
     r0 = float(xf[0] - x0[0])
     points = rho * np.arange(n - 2, 0, -1) / (n - 2)
     powers = np.arange(1, n - 1)
@@ -530,7 +531,7 @@ def sequence_end_state(
         The state in the model's derivative-major layout.
     """
     _check_profile(order, profile)
-    x = _positions(start, "start", length).copy()
+    x = _positions(start, "start", length).tolist()  # Python floats: scalar steps are faster
     t = positive_float(duration, "duration")
     rho = finite_float(duration_ratio, "duration_ratio")
     four = length == 4 and order in (2, 3)
@@ -547,21 +548,21 @@ def sequence_end_state(
             continue
         if inp != 1:
             raise ValueError(f"moving_input must be 1 or 2, got {inp!r}")
-        c = float(x[1])
+        c = x[1]
         if four:
             x[3] += x[2] * disp + q_pos * c * disp * disp + w
             w -= k_res * c * disp * disp
             x[2] += c * disp
         else:
             # exp(D N) on (xi2..xin): new xi_{j+2} = sum_m xi_{j+2-m} D**m / m!, m = 0..j
-            tail = x[1:].tolist()
+            tail = x[1:]
             taylor = [1.0]
             for m in range(1, len(tail)):
                 taylor.append(taylor[-1] * disp / m)
             for j in range(1, len(tail)):
                 acc = 0.0
-                for m in range(j + 1):
-                    acc += tail[j - m] * taylor[m]
+                for value, coefficient in zip(tail[j::-1], taylor, strict=False):  # m = 0..j
+                    acc += value * coefficient
                 x[j + 1] = acc
         x[0] += disp
     out = np.zeros(order * length)

@@ -75,6 +75,10 @@ def slot_displacements(s1: Any, s2: Any, x2: Any, g2: Any, d1_total: Any, d3_tot
     gap = s1 - s2
     if isinstance(gap, float) and gap == 0.0:  # levels rounding merged: inadmissible
         return (math.inf, math.inf, math.inf, math.inf, math.inf)
+    if type(s2) is float and s2 == 0.0:  # the paper's second level: the same numbers, fewer
+        # operations (x - 0.0 * y == x and x - 0.0 == x for the finite values planned)
+        d1 = d3_total / gap
+        return (s1 - x2, d1, -s1, d1_total - d1, g2)
     d1 = (d3_total - s2 * d1_total) / gap
     return (s1 - x2, d1, s2 - s1, d1_total - d1, g2 - s2)
 
@@ -174,8 +178,12 @@ def grid_costs(
 ) -> FloatArray:
     """``J`` on arrays of levels (``inf`` at the pole ``s1 == s2`` and where inadmissible)."""
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        # one stacked array: abs and the admissibility test in one pass each
-        mags = np.abs(np.stack(slot_displacements(s1, s2, x2, g2, d1_total, d3_total)))
+        # one stacked array (filled in place: no stacking copy): one power and one
+        # admissibility test for all five slots
+        mags = np.empty((5, *np.shape(s1)))
+        slots = slot_displacements(s1, s2, x2, g2, d1_total, d3_total)
+        for row, slot in zip(mags, slots, strict=True):
+            np.abs(slot, out=row)
         values = magnitude_cost(mags, w1, w2, order)
         # NaN or inf u1 displacements (the pole) fail the comparison too
         ok = (mags.max(axis=0) <= MAX_DISPLACEMENT) & (s1 != s2)

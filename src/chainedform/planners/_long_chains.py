@@ -148,11 +148,11 @@ def plan_long_chain(
         "switch_value": level,
         "phase_duration": duration,
         "profile": prof.name,
-        "goal": problem.goal.tolist(),
+        "goal": list(problem.values[1]),
     }
     if problem.max_input is not None:
         meta["max_input"] = list(problem.max_input)
-    result = Plan._trusted(np.array(problem.start), tuple(segments), meta, model)
+    result = Plan._trusted(problem.start, tuple(segments), meta, model)  # start: read-only
     end = sequence_end_state(
         k, model.length, problem.start_positions, steps, prof.name, duration=duration
     )
@@ -166,8 +166,12 @@ def _verify(
     """The end state (from the sequence's closed-form end map) is the goal and every bound
     holds (exact peaks); the status goes into the plan's metadata."""
     # The rest-to-rest profiles move monotonically, so xi2's extremes are at the switches.
-    moves = [d for i, d in steps if i == 2]
-    xi2 = float(problem.start_positions[1]) + np.cumsum([0.0, *moves])
+    x2 = problem.values[0][1]
+    top, moved = abs(x2), 0.0
+    for i, d in steps:
+        if i == 2:
+            moved += d
+            top = max(top, abs(x2 + moved))
     verify_plan(
         result,
         problem,
@@ -175,5 +179,5 @@ def _verify(
         hint="rounding with extreme levels or displacements; use a switch_value nearer the "
         "problem's size",
         end=end,
-        peak_xi2=float(np.max(np.abs(xi2))),
+        peak_xi2=top,
     )

@@ -35,8 +35,9 @@ TINY_SCALE = 1e-150
 
 def rest_to_rest_end(
     positions: Sequence[float], phases: Sequence[Phase]
-) -> tuple[tuple[float, float, float], float]:
-    """End positions of rest-to-rest phases from rest, and the largest ``abs(xi2)``.
+) -> tuple[tuple[float, float, float], float, float]:
+    """End positions of rest-to-rest phases from rest, the largest ``abs(xi2)`` and how far
+    ``xi1`` moves.
 
     Parameters
     ----------
@@ -50,9 +51,12 @@ def rest_to_rest_end(
         ``(xi1, xi2, xi3)`` after the phases.
     max_abs_xi2 : float
         The largest ``abs(xi2)`` at the phase boundaries (the profiles are monotone).
+    moved : float
+        ``sum abs(D)`` over the ``u1`` phases (for :func:`level_conditioning`).
     """
     x1, x2, x3 = positions
     top = abs(x2)
+    moved = 0.0
     for seg in phases:
         d = seg.displacement
         if seg.input == 2:
@@ -62,52 +66,47 @@ def rest_to_rest_end(
         else:
             x3 += x2 * d
             x1 += d
-    return (x1, x2, x3), top
+            moved += abs(d)
+    return (x1, x2, x3), top, moved
 
 
 def check_landing(
     positions: Sequence[float],
     phases: Sequence[Phase],
     goal: Sequence[float],
-    scales: tuple[float, float, float],
-) -> tuple[float, float, float]:
+    scale: float,
+) -> tuple[float, float, float, float]:
     """Raise :class:`~chainedform.SolverError` unless the phases end at ``goal``.
 
-    ``positions`` and ``goal`` are 3 floats each; ``scales`` are the problem's scales of
-    ``xi1..xi3`` (:func:`._verify.problem_scale`, the same for all three). Returns the end
-    error, the relative
-    error and the largest ``abs(xi2)`` along the phases.
+    ``positions`` and ``goal`` are 3 floats each; ``scale`` is the problem's scale
+    (:func:`._verify.problem_scale`, the same for ``xi1..xi3``). Returns the end error,
+    the relative error, the largest ``abs(xi2)`` along the phases and how far ``xi1``
+    moves (see :func:`rest_to_rest_end`).
     """
-    (e1, e2, e3), top = rest_to_rest_end(positions, phases)
+    (e1, e2, e3), top, moved = rest_to_rest_end(positions, phases)
     g1, g2, g3 = goal
-    a1, a2, a3 = abs(e1 - g1), abs(e2 - g2), abs(e3 - g3)
-    relative = max(a1 / scales[0], a2 / scales[1], a3 / scales[2])
+    error = max(abs(e1 - g1), abs(e2 - g2), abs(e3 - g3))
+    relative = error / scale
     if not relative <= GOAL_RTOL:
         raise SolverError(
-            f"the state-switching plan misses the goal by {max(a1, a2, a3)!r} (relative "
+            f"the state-switching plan misses the goal by {error!r} (relative "
             f"{relative:.3g} > {GOAL_RTOL:g} of the problem's scale): its levels are too far "
             "from the problem's xi2 for floating point; give a switch_value near the start's "
             "or the goal's xi2, or use sequence='three_phase' (levels at the start's and the "
             "goal's xi2)"
         )
-    return max(a1, a2, a3), relative, top
+    return error, relative, top, moved
 
 
-def level_conditioning(phases: Sequence[object], x2: float, g2: float, scale3: float) -> float:
+def level_conditioning(moved: float, x2: float, g2: float, scale3: float) -> float:
     """How much the evaluated flow may lose to rounding, relative to ``xi3``'s scale.
 
     A level reached from ``xi2`` of magnitude ``L = max(abs(xi2_0), abs(xi2_f))`` carries a
-    rounding of about ``eps L``, which a ``u1`` phase of displacement ``D`` carries into
-    ``xi3`` as ``eps L abs(D)``: large when the level is far below the problem's ``xi2``.
+    rounding of about ``eps L``, which ``u1`` phases moving ``xi1`` by ``moved`` in all
+    (``sum abs(D)``, :func:`rest_to_rest_end`) carry into ``xi3`` as ``eps L moved``: large
+    when the level is far below the problem's ``xi2``.
     """
-    level = max(abs(x2), abs(g2))
-    if level == 0.0:
-        return 0.0
-    moved = 0.0
-    for seg in phases:
-        if isinstance(seg, Phase) and seg.input == 1:
-            moved += abs(seg.displacement)
-    return 2.0**-52 * level * moved / scale3
+    return 2.0**-52 * max(abs(x2), abs(g2)) * moved / scale3
 
 
 def check_input_bounds(peaks: FloatArray, bounds: tuple[float, float] | None, rtol: float) -> None:

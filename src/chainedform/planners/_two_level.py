@@ -23,7 +23,7 @@ from ..errors import InfeasibleError
 from ..segments import Phase, Segment
 from . import _timing
 from ._any_start import BrakeSpec, brake, brake_piece_count
-from ._level_costs import STEP_INPUTS, LevelChoice, choice_of
+from ._level_costs import STEP_INPUTS, LevelChoice, slot_displacements
 from ._levels import best_levels
 from ._switching_brent import brent_minimise
 from ._switching_equal import equal_phase_levels
@@ -42,12 +42,11 @@ NEGLIGIBLE = 1e-14
 BRAKE_GRID = np.geomspace(1e-3, 0.999, 11)
 
 
-class RestPart(NamedTuple):
-    """Rest-to-rest phases, their levels and their duration (s)."""
+_EQUAL_WEIGHTS = (1.0, 1.0)
 
-    phases: tuple[Phase, ...]
-    levels: LevelChoice
-    duration: float
+
+#: Rest-to-rest phases and their levels (a plain tuple: built on every planning call).
+RestPart = tuple[tuple[Phase, ...], LevelChoice]
 
 
 class PlannedSegments(NamedTuple):
@@ -59,7 +58,7 @@ class PlannedSegments(NamedTuple):
 
     segments: tuple[Segment, ...]
     levels: LevelChoice
-    rest_start: list[float]
+    rest_start: Sequence[float]
     rest_phases: tuple[Phase, ...]
     brake_states: tuple[FloatArray, ...] = ()
 
@@ -93,7 +92,8 @@ def _levels(
                 f"switch_value={c!r} violates max_abs_xi2={b!r}; use |switch_value| <= {b!r}, "
                 f"switch_value='optimal', or max_abs_xi2 >= {abs(c)!r}"
             )
-        return choice_of(c, 0.0, x2, g2, d1, d3, *w, opts.order)
+        # Nothing is chosen: the cost would go unused (the fixed level's slots only).
+        return LevelChoice(c, 0.0, slot_displacements(c, 0.0, x2, g2, d1, d3), math.nan)
     if opts.sequence == "three_phase" and x2 == g2:
         raise ValueError(
             "sequence='three_phase' needs xi2 to differ between start and goal (it uses them as "
@@ -117,7 +117,7 @@ def _phases(
     trusted = Phase._trusted
     for moving, d, dur in zip(STEP_INPUTS, disp, durations, strict=True):
         if d != 0.0 and dur > 0.0:
-            if not (-math.inf < d < math.inf and dur < math.inf):
+            if not (d - d == 0.0 and dur - dur == 0.0):  # inf or NaN
                 Phase(moving, t, dur, d, prof, order)  # raises its readable error
             append(trusted(moving, t, dur, d, prof, order))
             t += dur
@@ -175,7 +175,7 @@ def _equal_phases(
 ) -> tuple[tuple[Phase, ...], float]:
     assert opts.phase_duration is not None
     dur = opts.phase_duration
-    phases, t = _phases(choice.displacements, [dur] * 5, t0, opts)
+    phases, t = _phases(choice.displacements, (dur, dur, dur, dur, dur), t0, opts)
     if opts.max_input is not None:
         peak = np.zeros(2)
         for seg in phases:
@@ -199,7 +199,8 @@ def rest_part(
 ) -> RestPart:
     """Phases from rest at positions ``p0`` to rest at ``pf`` (floats) starting at ``t0``.
 
-    ``total`` is the duration for the energy and peak objectives.
+    ``total`` is the duration for the energy and peak objectives. Returns the phases and
+    their levels.
 
     Raises
     ------
@@ -207,10 +208,9 @@ def rest_part(
         When the bounds cannot be met; the message gives the smallest bound or
         duration that works.
     """
-    choice = _levels(opts, p0, pf, _weights(opts) if opts.objective else (1.0, 1.0))
+    choice = _levels(opts, p0, pf, _weights(opts) if opts.objective else _EQUAL_WEIGHTS)
     if opts.objective is None:
-        phases, t = _equal_phases(opts, choice, t0)
-        return RestPart(phases, choice, t - t0)
+        return _equal_phases(opts, choice, t0)[0], choice
     disp = _negligible_to_zero(choice.displacements, p0, pf)
     order = opts.order
     if opts.objective == "time":
@@ -227,8 +227,7 @@ def rest_part(
             durations = _timing.energy_split(disp, total, order)
         else:
             choice, disp, durations = _energy_with_bounds(opts, p0, pf, choice, total)
-    phases, t = _phases(disp.tolist(), durations.tolist(), t0, opts)
-    return RestPart(phases, choice, t - t0)
+    return _phases(disp.tolist(), durations.tolist(), t0, opts)[0], choice
 
 
 def _energy_with_bounds(
@@ -282,11 +281,17 @@ def _brake_spec(opts: SwitchingOptions, duration: float | None) -> BrakeSpec:
 
 
 def plan_segments(
-    opts: SwitchingOptions, z0: FloatArray, pf: Sequence[float], *, moving: bool
+    opts: SwitchingOptions,
+    z0: FloatArray,
+    pf: Sequence[float],
+    *,
+    moving: bool,
+    positions: Sequence[float] | None = None,
 ) -> PlannedSegments:
     """Segments from the state ``z0`` to rest at positions ``pf`` (moving: order 2 only).
 
-    ``moving`` says whether ``z0`` has non-zero derivatives.
+    ``moving`` says whether ``z0`` has non-zero derivatives; ``positions`` are its first
+    three components as Python floats, where the caller has them.
 
     Raises
     ------
@@ -294,15 +299,15 @@ def plan_segments(
         When the bounds cannot be met.
     """
     if not moving:
-        p0 = z0[:3].tolist()
-        part = rest_part(opts, p0, pf, 0.0, opts.total_duration)
-        return PlannedSegments(part.phases, part.levels, p0, part.phases)
+        p0 = z0[:3].tolist() if positions is None else positions
+        phases, levels = rest_part(opts, p0, pf, 0.0, opts.total_duration)
+        return PlannedSegments(phases, levels, p0, phases)
     assert opts.order == 2, "moving starts are braked on the second-order chain only"
     if opts.objective in (None, "time"):
         segs, states = brake(z0, _brake_spec(opts, opts.phase_duration))
         p0 = states[-1][:3].tolist()
-        part = rest_part(opts, p0, pf, segs[-1].end if segs else 0.0, None)
-        return PlannedSegments((*segs, *part.phases), part.levels, p0, part.phases, tuple(states))
+        phases, levels = rest_part(opts, p0, pf, segs[-1].end if segs else 0.0, None)
+        return PlannedSegments((*segs, *phases), levels, p0, phases, tuple(states))
     return _search_brake(opts, z0, pf)
 
 
@@ -324,14 +329,14 @@ def _search_brake(opts: SwitchingOptions, z0: FloatArray, pf: Sequence[float]) -
             if left <= 0.0:
                 raise InfeasibleError("no time left after the brake")
             p0 = states[-1][:3].tolist()
-            part = rest_part(opts, p0, pf, t_brake, left)
+            phases, levels = rest_part(opts, p0, pf, t_brake, left)
         except InfeasibleError as exc:
             first_error.append(exc)
             cache[tau] = (math.inf, None)
             return math.inf
-        allsegs = [*segs, *part.phases]
+        allsegs = [*segs, *phases]
         value = _plan_figure(opts, allsegs)
-        planned = PlannedSegments(tuple(allsegs), part.levels, p0, part.phases, tuple(states))
+        planned = PlannedSegments(tuple(allsegs), levels, p0, phases, tuple(states))
         cache[tau] = (value, planned)
         return value
 

@@ -33,6 +33,7 @@ allowed) by braking first with exact segments.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import replace
 from typing import Any, cast
 
@@ -219,48 +220,41 @@ def solve_state_switching(
     )
     if problem.is_batch:
         return _batch(problem, opts, sequence=sequence, objective=objective)
-    model = problem.model
     z0 = problem.start  # read-only, so the plan may share it
-    start = z0.tolist()
-    goal = problem.goal.tolist()
+    start, goal = problem.values
     if start == goal:
         _check_xi2(opts, abs(start[1]))
-        empty = Plan._trusted(z0, (), _meta(opts, goal), model)
+        empty = Plan._trusted(z0, (), _meta(opts, goal), problem.model)
         empty._record_status(status(0.0, 0.0))
         return empty
-    scale = _position_scales(start, goal, model.length)
+    scale = _position_scale(problem, start, goal)
     if opts.sequence == "paper" and not problem.start_at_rest:
         raise NotAtRestError(
             f"start must be at rest (velocities zero) for the paper's sequence, got derivatives "
-            f"{start[3:]}; give the 3 positions only: the paper's sequence plans between "
+            f"{list(start[3:])}; give the 3 positions only: the paper's sequence plans between "
             "equilibria, sequence='two_level' (or 'four_phase', 'three_phase') plans from "
             "moving states"
         )
-    try:
-        first: Plan | None = _planned(problem, opts, goal, scale)
-        reason = ""
-    except SolverError as exc:
-        first, reason = None, str(exc)
     x2, g2 = start[1], goal[1]
-    if first is not None:
-        cond = level_conditioning(first.segments, x2, g2, scale[2])
+    try:
+        first, cond = _planned(problem, opts, start, goal, scale)
         if not cond > ACCURATE_RTOL:
             return first
         reason = (
             f"the levels are far below the problem's xi2: rounding may cost {cond:.3g} of "
             f"xi3's scale, more than {ACCURATE_RTOL:g}"
         )
+    except SolverError as exc:
+        first, cond, reason = None, math.inf, str(exc)
     # The members of the family whose levels are the start's and the goal's xi2 avoid the
     # cancellation (a level far from the problem's xi2 is lost to rounding): the most
     # accurate plan is returned.
-    best = first
-    best_cond = math.inf if first is None else level_conditioning(first.segments, x2, g2, scale[2])
-    for other in _better_conditioned(opts, x2, g2, scale[2], switch_value):
+    best, best_cond = first, cond
+    for other in _better_conditioned(opts, x2, g2, scale, switch_value):
         try:
-            candidate = _planned(problem, other, goal, scale)
+            candidate, cond = _planned(problem, other, start, goal, scale)
         except (SolverError, InfeasibleError):
             continue
-        cond = level_conditioning(candidate.segments, x2, g2, scale[2])
         if cond < best_cond:
             assert candidate.meta is not None
             candidate.meta["fallback"] = {"from": opts.meta(), "reason": reason}
@@ -270,32 +264,44 @@ def solve_state_switching(
     return best
 
 
-def _position_scales(start: list[float], goal: list[float], n: int) -> tuple[float, float, float]:
+def _position_scale(problem: Problem, start: Sequence[float], goal: Sequence[float]) -> float:
     """:func:`._verify.problem_scale` of a length-3 problem from its Python floats (the hot
-    path), once for each of ``xi1..xi3``."""
-    big = max(max(map(abs, start)), max(map(abs, goal)), TINY_SCALE)
+    path): the largest magnitude, or the root of ``xi3``'s (and its derivatives') where it
+    is larger."""
+    big = max(problem.magnitude, TINY_SCALE)
     xi3 = max(abs(start[2]), abs(goal[2]))
-    for i in range(n + 2, len(start), n):  # derivatives of xi3 weigh 2 as well
-        xi3 = max(xi3, abs(start[i]), abs(goal[i]))
-    if xi3 < big * big:  # xi3 weighs 2 in the chain's dilation: its root may be larger
-        big = max(big, math.sqrt(xi3))
-    return big, big, big
+    if not (problem.start_at_rest and problem.goal_at_rest):
+        n = problem.model.length  # derivatives of xi3 weigh 2 as well
+        xi3 = max((xi3, *map(abs, start[n + 2 :: n]), *map(abs, goal[n + 2 :: n])))
+    if xi3 > big * big:  # xi3 weighs 2 in the chain's dilation: its root is larger
+        big = math.sqrt(xi3)
+    return big
 
 
 def _planned(
-    problem: Problem, opts: SwitchingOptions, goal: list[float], scale: tuple[float, float, float]
-) -> Plan:
-    """Plan with ``opts``, checked: the exact end is the goal and every bound holds."""
+    problem: Problem,
+    opts: SwitchingOptions,
+    start: Sequence[float],
+    goal: Sequence[float],
+    scale: float,
+) -> tuple[Plan, float]:
+    """Plan with ``opts``, checked: the exact end is the goal and every bound holds.
+
+    Returns the plan and its :func:`._switching_check.level_conditioning`.
+    """
     z0 = problem.start
-    planned = plan_segments(opts, z0, goal[:3], moving=not problem.start_at_rest)
+    planned = plan_segments(
+        opts, z0, goal[:3], moving=not problem.start_at_rest, positions=start[:3]
+    )
     meta = _meta(opts, goal)
     if not opts.is_paper_default:
         meta["levels"] = [planned.levels.s1, planned.levels.s2]
         if opts.sequence == "paper":
             meta["switch_value"] = planned.levels.s1
     result = Plan._trusted(z0, planned.segments, meta, problem.model)
-    result._record_status(_check(result, planned, opts, goal[:3], scale))
-    return result
+    verified, moved = _check(result, planned, opts, goal, scale)
+    result._record_status(verified)
+    return result, level_conditioning(moved, start[1], goal[1], scale)
 
 
 def _better_conditioned(
@@ -316,20 +322,20 @@ def _better_conditioned(
     return out
 
 
-def _meta(opts: SwitchingOptions, goal: list[float]) -> dict[str, Any]:
+def _meta(opts: SwitchingOptions, goal: Sequence[float]) -> dict[str, Any]:
     if opts.is_paper_default:
         meta: dict[str, Any] = {
             "method": "state_switching",
             "switch_value": opts.switch_value,
             "phase_duration": opts.phase_duration,
-            "goal": goal,
+            "goal": list(goal),
         }
         if opts.profile.name != "sinusoid":
             meta["profile"] = opts.profile.name
         if opts.max_abs_xi2 is not None:
             meta["max_abs_xi2"] = opts.max_abs_xi2
         return meta
-    return {"method": "state_switching", **opts.meta(), "goal": goal}
+    return {"method": "state_switching", **opts.meta(), "goal": list(goal)}
 
 
 def _check_xi2(opts: SwitchingOptions, largest: float) -> None:
@@ -345,14 +351,19 @@ def _check(
     result: Plan,
     planned: PlannedSegments,
     opts: SwitchingOptions,
-    goal: list[float],
-    scale: tuple[float, float, float],
-) -> dict[str, Any]:
+    goal: Sequence[float],
+    scale: float,
+) -> tuple[dict[str, Any], float]:
     """The plan reaches the goal and keeps every bound (rounding slack only), or raises.
 
-    Returns the plan's status (:func:`._verify.status`).
+    Returns the plan's status (:func:`._verify.status`) and how far its ``u1`` phases move
+    ``xi1`` (:func:`._switching_check.rest_to_rest_end`).
     """
-    error, relative, top = check_landing(planned.rest_start, planned.rest_phases, goal, scale)
+    error, relative, top, moved = check_landing(
+        planned.rest_start, planned.rest_phases, goal[:3], scale
+    )
+    if opts.max_abs_xi2 is None and opts.max_input is None:
+        return status(error, relative), moved
     margins: dict[str, Any] = {}
     if opts.max_abs_xi2 is not None:
         top = max(
@@ -368,7 +379,7 @@ def _check(
             opts.max_input[0] - float(peaks[0]),
             opts.max_input[1] - float(peaks[1]),
         ]
-    return status(error, relative, margins)
+    return status(error, relative, margins), moved
 
 
 def _solve_long_chain(problem: Problem, **options: Any) -> Plan:
@@ -442,7 +453,10 @@ def _batch(
         meta["profile"] = opts.profile.name
     # Shared step durations: BatchPlan drops the steps whose displacement is exactly 0,
     # as the scalar planner does.
-    if not np.isfinite(disp).all():
+    # One sum instead of a finiteness test of every entry: with positions and levels in the
+    # representable range (abs <= 1e100, abs(c) >= 1e-100) finite displacements cannot add
+    # up to an overflow, so the sum is finite exactly when every displacement is.
+    if not math.isfinite(float(disp.sum())):
         raise ValueError(
             "the step displacements overflow for some problems; rescale the problems or use a "
             "larger switch_value"
@@ -480,20 +494,19 @@ def _batch_landing(p0: np.ndarray, pf: np.ndarray, disp: np.ndarray) -> dict[str
         miss3 = np.abs(a[:, 2] + level1 * d[:, 1] + level2 * d[:, 3] - b[:, 2])
         # The scale of ._verify.problem_scale, column by column (a max over rows of 3 is
         # slow in numpy): the largest magnitude, or the root of xi3's where it is larger.
-        scale = np.full(len(d), TINY_SCALE)
-        for positions in (a, b):
-            for j in range(3):
-                np.maximum(scale, np.abs(positions[:, j]), out=scale)
-            np.maximum(scale, np.sqrt(np.abs(positions[:, 2])), out=scale)
+        size = np.maximum(np.abs(a), np.abs(b))
+        scale = np.maximum(np.maximum(size[:, 0], size[:, 1]), size[:, 2])
+        np.maximum(scale, np.sqrt(size[:, 2]), out=scale)
+        np.maximum(scale, TINY_SCALE, out=scale)
         miss1 = np.abs(a[:, 0] + d[:, 1] + d[:, 3] - b[:, 0])
         miss2 = np.abs(level2 + d[:, 4] - b[:, 1])
         error = np.maximum(np.maximum(miss1, miss2), miss3)
         relative = error / scale
-        bad = np.flatnonzero(~(relative <= GOAL_RTOL))
-        if bad.size:
-            missed.extend((bad + lo).tolist())
+        top = float(relative.max(initial=0.0))
+        if not top <= GOAL_RTOL:  # NaN included: then find the problems that miss
+            missed.extend((np.flatnonzero(~(relative <= GOAL_RTOL)) + lo).tolist())
         worst_error = max(worst_error, float(error.max(initial=0.0)))
-        worst_relative = max(worst_relative, float(relative.max(initial=0.0)))
+        worst_relative = max(worst_relative, top)
     if missed:
         raise SolverError(
             f"the state-switching plans of {len(missed)} problem(s) miss their goals by rounding "
