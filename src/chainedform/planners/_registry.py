@@ -94,6 +94,8 @@ _METHODS: dict[str, PlannerSpec] = {}
 #: importing them costs more than the rest of ``import chainedform``.
 _BUILTIN_MODULES = ("holonomy", "min_energy", "min_time", "murray_sastry", "ocp", "state_switching")
 _builtins_loaded = False
+#: (method, model) pairs that passed the capability checks for one problem at rest.
+_SUPPORTED: set[tuple[str, ChainedForm]] = set()
 
 
 def _load_builtins() -> None:
@@ -278,6 +280,9 @@ def _others(names: tuple[str, ...]) -> str:
 
 
 def _check(spec: PlannerSpec, problem: Problem) -> None:
+    if problem.start_at_rest and problem.goal_at_rest and not problem.is_batch:
+        if (spec.name, problem.model) in _SUPPORTED:  # checked before: a set lookup
+            return
     caps = spec.capabilities
     model = problem.model
     if model not in caps.models:
@@ -304,6 +309,8 @@ def _check(spec: PlannerSpec, problem: Problem) -> None:
             f"{model}; give the {model.length} positions only, or use a method that accepts "
             f"moving starts: {_others(methods_supporting(model, moving_start=True))}"
         )
+    if problem.start_at_rest and problem.goal_at_rest and not problem.is_batch:
+        _SUPPORTED.add((spec.name, model))
 
 
 @overload
@@ -404,8 +411,11 @@ def plan(
                 )
             return spec.batch(start, goal, **options)
         return spec.function(start, goal, **options)
-    bounds = {k: options.pop(k) for k in PROBLEM_OPTIONS if k in options} if options else {}
-    problem = Problem.build(start, goal, model=model, **bounds)
+    if options:
+        bounds = {k: options.pop(k) for k in PROBLEM_OPTIONS if k in options}
+        problem = Problem.build(start, goal, model=model, **bounds)
+    else:  # the common call: no keyword to sort
+        problem = Problem.build(start, goal, model=model)
     _check(spec, problem)
     result = spec.solve(problem, **options)
     if getattr(result, "status", None) is None:
