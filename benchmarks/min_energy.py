@@ -231,7 +231,7 @@ def main() -> None:
         f"Machine: {platform.processor() or platform.machine()}, Python "
         f"{platform.python_version()}, numpy {np.__version__}; K = 8, IPOPT N = 400.",
         "",
-        "| quantity | value | target |",
+        "| quantity | value | budget |",
         "|---|---|---|",
         f"| paper example energy (min_energy, K = 8) | {paper.energy():.6f} | |",
         f"| paper example energy, IPOPT best of cold/warm | {paper_ref:.6f} "

@@ -1,6 +1,6 @@
 """Planning and evaluation speed of the state-switching planner.
 
-Prints a table and writes it to ``docs/plan_speed.md``. Targets: <= 15 us per
+Prints a table and writes it to ``docs/plan_speed.md``. Budgets: <= 15 us per
 scalar plan of the paper's system, >= 2.5e7 plans/s in batch (N = 1e5), <= 100 us
 per plan on the other chains of length 3, >= 1e7 exact state rows/s, <= 300 MB
 peak memory for a batch of 1e6 plans.
@@ -144,7 +144,7 @@ def main() -> None:
     ]
     mark = {True: "yes", False: "NO", None: ""}
     lines = [
-        "| measure | value | target | met |",
+        "| measure | value | budget | within |",
         "|---|---|---|---|",
         *(f"| {a} | {b} | {c} | {mark[d]} |" for a, b, c, d in table),
     ]

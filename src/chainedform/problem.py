@@ -219,9 +219,9 @@ class Problem:
             fields["_rest"] = (not any(v0[n:]), not any(vf[n:]))
             fields["_values"] = (v0, vf)
         else:
-            z0, zf = _batch_states(m, z0, zf)
-            check_magnitudes(z0, "start")
+            check_magnitudes(z0, "start")  # before broadcasting: one state is checked once
             check_magnitudes(zf, "goal")
+            z0, zf = _batch_states(m, z0, zf)
             z0.flags.writeable = False
             zf.flags.writeable = False
             fields["_values"] = None
