@@ -314,3 +314,11 @@ def test_plan_fuzz_returns_a_verified_plan_or_a_named_refusal(
         assert "misses" in str(exc) or "solver" in str(exc).lower() or str(exc)
         return
     _assert_verified(plan, start, goal, **{k: options[k] for k in ("max_input",) if k in options})
+
+
+@pytest.mark.parametrize("decade", [-12, -6, 0, 6])
+def test_min_energy_keeps_its_relative_accuracy_at_every_scale(decade: int) -> None:
+    # Problems far from unit size are solved through the chain's dilation at size 1.
+    start = np.array([3.0, 0.5, 1.0]) * 10.0**decade
+    plan = cf.plan(start, [0, 0, 0], method="min_energy")
+    _assert_verified(plan, start, [0, 0, 0])

@@ -48,6 +48,7 @@ from .._validation import FloatArray
 from ..errors import SolverError
 from ..model import ChainedForm
 from ..plans import Plan
+from ..polynomial import PolynomialSegment
 from ..polynomial_batch import PolynomialBatchPlan, row_plan
 from ..problem import Problem
 from ._capabilities import Capabilities, ModelSet
@@ -57,6 +58,7 @@ from ._min_energy_length3 import Length3Solution, solve_length3
 from ._min_energy_long import LONG_CHAIN_PIECES, solve_long_chain
 from ._registry import plan as _plan
 from ._registry import register_planner
+from ._verify import chain_weights, problem_scale
 
 __all__ = [
     "DEFAULT_DURATION",
@@ -113,6 +115,11 @@ SUPPORTED_MODELS = (
 
 #: Models planned in batches (``(N, n_states)`` arrays in one vectorised call): length 3.
 BATCH_MODELS = ModelSet.of((1, 2, 3, 4, 5), (3,))
+
+
+#: Problems whose scale (:func:`._verify.problem_scale`) lies outside
+#: ``[1 / SCALE_RANGE, SCALE_RANGE]`` are solved through the chain's dilation at size 1.
+SCALE_RANGE = 1e3
 
 
 def _n_coefficients(value: Any, model: ChainedForm) -> int:
@@ -216,6 +223,9 @@ def solve(problem: Problem, *, n_coefficients: Any = None) -> Plan | PolynomialB
     z0, zf = problem.start, problem.goal
     if problem.is_trivial:
         return Plan._trusted(np.array(z0, dtype=np.float64), (), _empty_meta(zf, T, K), model)
+    rho = problem_scale(problem)
+    if not 1.0 / SCALE_RANGE <= rho <= SCALE_RANGE:
+        return _rescaled(problem, rho, K)
     k = model.order
     maps = end_condition_maps(K, k)
     P = _pieces(model)
@@ -240,6 +250,40 @@ def solve(problem: Problem, *, n_coefficients: Any = None) -> Plan | PolynomialB
             f"({excess[0]:.3g} over); try a smaller n_coefficients"
         )
     return plan
+
+
+def _rescaled(problem: Problem, rho: float, K: int) -> Plan:
+    """Plan a problem far from unit size through the chain's dilation.
+
+    ``xi1, xi2 -> xi1 / rho, xi2 / rho`` and ``xi_j -> xi_j / rho**(j - 1)`` (every
+    derivative alike) maps the problem to one of size 1 and minimum-energy plans to
+    minimum-energy plans (both inputs scale by ``1 / rho``, the energy by ``1 / rho**2``), so
+    the problem is solved at size 1, where the Newton iteration's tolerances are meant, and
+    its inputs are scaled back.
+    """
+    w = chain_weights(problem.model)
+    scaled = Problem.build(
+        problem.start / rho**w,
+        problem.goal / rho**w,
+        model=problem.model,
+        total_duration=problem.total_duration,
+    )
+    unit = solve(scaled, n_coefficients=K)
+    assert isinstance(unit, Plan)
+    segments = tuple(
+        PolynomialSegment(seg.start, seg.duration, seg.u1 * rho, seg.u2 * rho)  # type: ignore[attr-defined]
+        for seg in unit.segments
+    )
+    meta = dict(unit.meta or {})
+    meta["goal"] = problem.goal.tolist()
+    meta["dilation"] = rho
+    for key in ("energy", "lower_bound"):
+        if isinstance(meta.get(key), float):
+            meta[key] *= rho * rho
+    for key in ("legendre_u1", "legendre_u2"):
+        if key in meta:
+            meta[key] = (np.asarray(meta[key]) * rho).tolist()
+    return Plan._trusted(np.array(problem.start, dtype=np.float64), segments, meta, problem.model)
 
 
 def _solve_batch(problem: Problem, K: int, T: float) -> PolynomialBatchPlan:
