@@ -64,9 +64,14 @@ def _findings(result: CampaignResult) -> list[str]:
             + (f", {s.unsupported} refused (moving start)" if s.unsupported else "")
             + (f", {s.failures} failures" if s.failures else ", no failures")
             + f"; median planning time {1e3 * s.time_median:.3g} ms (p95 "
-            f"{1e3 * s.time_p95:.3g} ms); energy within 1.01x of the best found on "
-            f"{100 * s.near_optimal:.1f}% of its problems (median ratio {s.ratio_median:.4g}, "
-            f"worst {s.ratio_max:.4g}, on problem {_worst_problem(result, s.method)})"
+            f"{1e3 * s.time_p95:.3g} ms); "
+            + (
+                f"energy within 1.01x of the best found on {100 * s.near_optimal:.1f}% of its "
+                f"problems (median ratio {s.ratio_median:.4g}, worst {s.ratio_max:.4g}, on "
+                f"problem {_worst_problem(result, s.method)})"
+                if math.isfinite(s.ratio_median)
+                else "it chooses its own duration, so its energy is not compared"
+            )
             + (
                 f"; paper's example: energy {s.paper_energy:.5g}."
                 if math.isfinite(s.paper_energy)
