@@ -47,9 +47,11 @@ from ..plans import Plan
 from ..problem import Problem
 from ..profiles import Profile
 from ._capabilities import Capabilities, ModelSet
-from ._level_costs import STEP_INPUTS, slot_displacements
+from ._level_costs import STEP_INPUTS
 from ._long_chains import LONG_CHAINS, plan_long_chain
 from ._registry import methods_supporting, plan, register_planner
+from ._switching_batch import plan_batch as _batch
+from ._switching_batch import step_displacements
 from ._switching_check import check_input_bounds, check_landing, level_conditioning
 from ._switching_options import (
     SWITCHING_OBJECTIVES,
@@ -58,7 +60,7 @@ from ._switching_options import (
     resolve_options,
 )
 from ._two_level import BOUND_RTOL, PlannedSegments, plan_segments
-from ._verify import GOAL_RTOL, TINY_SCALE, status
+from ._verify import TINY_SCALE, status
 
 __all__ = [
     "STATE_SWITCHING_CAPABILITIES",
@@ -71,8 +73,6 @@ __all__ = [
     "step_displacements",
 ]
 
-#: Problems per chunk of the vectorised step displacements.
-_CHUNK = 8192
 #: Chains the planner supports: length 3, any order (the profile must support the order),
 #: and the long chains that have a level sequence.
 SWITCHING_MODELS = ModelSet.of(None, (3,)) | LONG_CHAINS
@@ -84,37 +84,6 @@ STATE_SWITCHING_CAPABILITIES = Capabilities(
     batch=ModelSet.of(None, (3,)),
     bounds=frozenset({"total_duration", "max_input", "max_abs_xi2"}),
 )
-
-
-def step_displacements(start: ArrayLike, goal: ArrayLike, switch_value: float) -> np.ndarray:
-    """Displacements of the five steps.
-
-    Parameters
-    ----------
-    start, goal : array_like, shape (..., 3)
-        Positions of the start and goal equilibria.
-    switch_value : float
-        Level ``c != 0`` that ``xi2`` is switched to.
-
-    Returns
-    -------
-    ndarray, shape (..., 5)
-    """
-    start = np.asarray(start, dtype=np.float64)
-    goal = np.asarray(goal, dtype=np.float64)
-    lead = np.broadcast_shapes(start.shape[:-1], goal.shape[:-1])
-    start = np.broadcast_to(start, (*lead, 3)).reshape(-1, 3)
-    goal = np.broadcast_to(goal, (*lead, 3)).reshape(-1, 3)
-    c = float(switch_value)
-    # Step-major storage (each step contiguous: fast to fill and to read), filled in chunks
-    # whose temporaries stay small (large fresh arrays cost more to allocate than to fill).
-    out = np.empty((5, start.shape[0]))
-    for lo in range(0, start.shape[0], _CHUNK):
-        a, b = start[lo : lo + _CHUNK], goal[lo : lo + _CHUNK]
-        slots = slot_displacements(c, 0.0, a[:, 1], b[:, 1], b[:, 0] - a[:, 0], b[:, 2] - a[:, 2])
-        for row, value in zip(out[:, lo : lo + _CHUNK], slots, strict=True):
-            row[...] = value
-    return np.moveaxis(out, 0, -1).reshape(*lead, 5)
 
 
 def state_switching(
@@ -407,114 +376,6 @@ def _solve_long_chain(problem: Problem, **options: Any) -> Plan:
 #: this fraction of the problem's scale is compared with the better-conditioned members of
 #: the family, so that a problem and the same problem scaled keep their relative accuracy.
 ACCURATE_RTOL = 1e-12
-#: Problems checked at once by the batch landing check.
-_LANDING_CHUNK = 1 << 13
-
-
-def _batch(
-    problem: Problem, opts: SwitchingOptions, *, sequence: str, objective: str | None
-) -> BatchPlan:
-    """Vectorised plans of the paper's sequence with equal phases for ``N`` problems.
-
-    ``batch[i]`` equals the plan of problem ``i`` (a problem whose start is its goal
-    has no step). The optimised options differ in structure between problems, so
-    they are planned one problem at a time.
-    """
-    extra = {
-        "sequence": sequence != "paper",
-        "objective": objective is not None,
-        "total_duration": problem.total_duration is not None,
-        "max_input": problem.max_input is not None,
-        "max_abs_xi2": problem.max_abs_xi2 is not None,
-        "switch_value='optimal'": opts.switch_value == "optimal",
-    }
-    given = [k for k, v in extra.items() if v]
-    if given:
-        raise ValueError(
-            f"batch planning covers the paper's sequence with equal phases; the option(s) "
-            f"{', '.join(given)} need one call per problem (plan(start[i], goal[i], ...))"
-        )
-    if not problem.start_at_rest:
-        raise NotAtRestError(
-            "start must be at rest (velocities zero) for batch planning; give the 3 "
-            "positions per problem"
-        )
-    c, dur = opts.switch_value, opts.phase_duration
-    assert isinstance(c, float) and dur is not None
-    p0, pf = problem.start_positions, problem.goal_positions
-    disp = step_displacements(p0, pf, c)
-    # start = goal (both at rest): steps 2 and 4 vanish and xi2 returns; no step at all
-    trivial = disp[:, 1] == 0.0
-    if trivial.any():
-        trivial &= (disp[:, 3] == 0.0) & (p0[:, 1] == pf[:, 1])
-        disp[trivial] = 0.0
-    meta = {"method": "state_switching", "switch_value": c, "phase_duration": dur}
-    if opts.profile.name != "sinusoid":
-        meta["profile"] = opts.profile.name
-    # Shared step durations: BatchPlan drops the steps whose displacement is exactly 0,
-    # as the scalar planner does.
-    # One sum instead of a finiteness test of every entry: with positions and levels in the
-    # representable range (abs <= 1e100, abs(c) >= 1e-100) finite displacements cannot add
-    # up to an overflow, so the sum is finite exactly when every displacement is.
-    if not math.isfinite(float(disp.sum())):
-        raise ValueError(
-            "the step displacements overflow for some problems; rescale the problems or use a "
-            "larger switch_value"
-        )
-    return BatchPlan._trusted(
-        p0,
-        STEP_INPUTS,
-        (opts.profile,) * 5,
-        disp,
-        np.full(5, dur),
-        meta,
-        problem.model,
-        _batch_landing(p0, pf, disp),
-        pf,
-    )
-
-
-def _batch_landing(p0: np.ndarray, pf: np.ndarray, disp: np.ndarray) -> dict[str, Any]:
-    """The exact end positions of the five steps of every problem (the displacement algebra
-    of :func:`._switching_check.rest_to_rest_end`) against the goals: the batch's status
-    (largest end error and relative error over the batch), or ``SolverError`` naming the
-    problems that miss."""
-    worst_error, worst_relative = 0.0, 0.0
-    missed: list[int] = []
-    # In chunks that stay in the allocator's cache: fresh large temporaries cost more in
-    # page faults than the arithmetic.
-    for lo in range(0, len(disp), _LANDING_CHUNK):
-        a, b, d = (
-            p0[lo : lo + _LANDING_CHUNK],
-            pf[lo : lo + _LANDING_CHUNK],
-            disp[lo : lo + _LANDING_CHUNK],
-        )
-        level1 = a[:, 1] + d[:, 0]
-        level2 = level1 + d[:, 2]
-        miss3 = np.abs(a[:, 2] + level1 * d[:, 1] + level2 * d[:, 3] - b[:, 2])
-        # The scale of ._verify.problem_scale, column by column (a max over rows of 3 is
-        # slow in numpy): the largest magnitude, or the root of xi3's where it is larger.
-        size = np.maximum(np.abs(a), np.abs(b))
-        scale = np.maximum(np.maximum(size[:, 0], size[:, 1]), size[:, 2])
-        np.maximum(scale, np.sqrt(size[:, 2]), out=scale)
-        np.maximum(scale, TINY_SCALE, out=scale)
-        miss1 = np.abs(a[:, 0] + d[:, 1] + d[:, 3] - b[:, 0])
-        miss2 = np.abs(level2 + d[:, 4] - b[:, 1])
-        error = np.maximum(np.maximum(miss1, miss2), miss3)
-        relative = error / scale
-        top = float(relative.max(initial=0.0))
-        if not top <= GOAL_RTOL:  # NaN included: then find the problems that miss
-            missed.extend((np.flatnonzero(~(relative <= GOAL_RTOL)) + lo).tolist())
-        worst_error = max(worst_error, float(error.max(initial=0.0)))
-        worst_relative = max(worst_relative, top)
-    if missed:
-        raise SolverError(
-            f"the state-switching plans of {len(missed)} problem(s) miss their goals by rounding "
-            f"(problems {missed[:10]}{'...' if len(missed) > 10 else ''}): their level is too far "
-            "from their xi2; plan them one at a time (plan(start[i], goal[i]) picks a "
-            "better-conditioned level)"
-        )
-    return status(worst_error, worst_relative)
 
 
 def state_switching_batch(
