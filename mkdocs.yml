@@ -34,6 +34,7 @@ nav:
       - Closed-loop tracking: tracking.md
       - "Tracking: robustness": robustness.md
       - Working with python-control, CasADi and pandas: guide/interop.md
+      - What every plan is checked for: guide/checks.md
   - Comparison:
       - chainedform and the tools you know: tools.md
       - Comparison of the planning methods: comparison.md
