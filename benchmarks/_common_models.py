@@ -1,4 +1,5 @@
-"""Helpers shared by ``benchmarks/models.py`` and ``benchmarks/vs_flatsys.py``.
+"""Helpers shared by the benchmark scripts (``models.py``, ``vs_flatsys.py``, ``min_energy.py``,
+``min_time.py``).
 
 Not a benchmark itself: running it does nothing. The two scripts import it from
 their own directory.
@@ -30,6 +31,7 @@ __all__ = [
     "machine_line",
     "markdown_table",
     "median",
+    "paper_boundary_states",
     "run_guarded",
     "time_call",
 ]
@@ -148,3 +150,15 @@ def machine_line() -> str:
         f"Python {platform.python_version()}, numpy {np.__version__}, chainedform "
         f"{cf.__version__}, {platform.machine()}, {os.cpu_count()} cores"
     )
+
+
+def paper_boundary_states(rng: np.random.Generator, i: int) -> tuple[np.ndarray, np.ndarray]:
+    """Start and goal ``(6,)`` of problem ``i`` on the paper's system: ``xi1, xi3`` uniform in
+    ``[-3, 3]``, ``xi2`` in ``[-1, 1]``, at rest, except every fourth start, which moves."""
+    z0, zf = np.zeros(6), np.zeros(6)
+    for z in (z0, zf):
+        z[[0, 2]] = rng.uniform(-3.0, 3.0, 2)
+        z[1] = rng.uniform(-1.0, 1.0)
+    if i % 4 == 3:
+        z0[3:] = rng.uniform(-0.5, 0.5, 3)
+    return z0, zf

@@ -40,6 +40,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from _common_models import paper_boundary_states
 
 import chainedform as cf
 from chainedform.errors import SolverError
@@ -65,12 +66,7 @@ def make_problems(n: int, seed: int) -> list[tuple[np.ndarray, np.ndarray, float
     rng = np.random.default_rng(seed)
     out = []
     for i in range(n):
-        z0, zf = np.zeros(6), np.zeros(6)
-        for z in (z0, zf):
-            z[[0, 2]] = rng.uniform(-3.0, 3.0, 2)
-            z[1] = rng.uniform(-1.0, 1.0)
-        if i % 4 == 3:
-            z0[3:] = rng.uniform(-0.5, 0.5, 3)
+        z0, zf = paper_boundary_states(rng, i)
         out.append((z0, zf, float(rng.uniform(2.0, 6.0))))
     return out
 
