@@ -399,13 +399,17 @@ def test_bad_variant_refused_before_the_campaign_starts(monkeypatch: pytest.Monk
 
     monkeypatch.setattr(compare, "run_tasks", never)
     problems = make_problems(1)
-    for text, match in [
+    cases = [
         ("ocp:n_intervals=abc", "'ocp:n_intervals=abc': n_intervals must be an integer"),
         ("state_switching:sequence='bogus'", "unknown sequence 'bogus'"),
         ("min_energy:n_coefficients=2", "n_coefficients must be between"),
-        ("control_ocp:n_points=2", "n_points must be an integer >= 3"),
-        ('control_ocp:warm_start="state_switching:switch_value=0"', "switch_value"),
-    ]:
+    ]
+    if importlib.util.find_spec("control") is not None:  # the baseline needs the extra
+        cases += [
+            ("control_ocp:n_points=2", "n_points must be an integer >= 3"),
+            ('control_ocp:warm_start="state_switching:switch_value=0"', "switch_value"),
+        ]
+    for text, match in cases:
         with pytest.raises(ValueError, match=match):
             run_campaign(problems, [text], progress=False)
 
