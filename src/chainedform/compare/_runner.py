@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from .._dask import run_on_dask
 from ..errors import NotAtRestError
 from ..plans import Plan
 from ..simulate import simulate
@@ -170,30 +171,6 @@ def run_problem(
     return [_run_one(problem, v, end_tolerance, repeats) for v in variants]
 
 
-def _import_distributed() -> Any:
-    try:
-        import dask.distributed as dd
-    except ImportError as exc:  # pragma: no cover - a dev dependency
-        raise ImportError(
-            "the comparison campaign runs on Dask; install it with: "
-            "pip install 'chainedform[distributed]'"
-        ) from exc
-    return dd
-
-
-def _progress_bar(total: int, enabled: bool) -> Any:
-    if not enabled:
-        return None
-    try:
-        from tqdm.auto import tqdm
-    except ImportError as exc:  # pragma: no cover - a dev dependency
-        raise ImportError(
-            "the progress bar needs tqdm; install it with: pip install 'chainedform[distributed]' "
-            "(or pass progress=False)"
-        ) from exc
-    return tqdm(total=total, desc="compare", unit="problem")
-
-
 def run_tasks(
     problems: Sequence[Problem],
     variants: Sequence[MethodVariant],
@@ -206,43 +183,18 @@ def run_tasks(
     progress: bool,
 ) -> tuple[list[RunRecord], str]:
     """Submit one task per problem to Dask; returns the records and a scheduler description."""
-    dd = _import_distributed()
-    import logging
-
-    cluster = None
-    if scheduler is None:
-        cluster = dd.LocalCluster(
-            n_workers=n_workers,
-            threads_per_worker=threads_per_worker,
-            processes=True,
-            dashboard_address=None,
-            silence_logs=logging.CRITICAL,  # worker heartbeats at shutdown log errors
-        )
-        client = dd.Client(cluster)
-        where = f"local cluster ({n_workers} workers x {threads_per_worker} thread)"
-    else:
-        client = dd.Client(scheduler)
-        where = f"scheduler {scheduler}"
-    bar = _progress_bar(len(problems), progress)
-    records: list[RunRecord] = []
-    try:
-        futures = client.map(
-            run_problem,
-            list(problems),
-            variants=list(variants),
-            end_tolerance=end_tolerance,
-            repeats=repeats,
-            pure=False,
-        )
-        for future in dd.as_completed(futures):
-            records.extend(future.result())
-            if bar is not None:
-                bar.update(1)
-    finally:
-        if bar is not None:
-            bar.close()
-        client.close()
-        if cluster is not None:
-            cluster.close()
+    records, where = run_on_dask(
+        run_problem,
+        [(p,) for p in problems],
+        scheduler=scheduler,
+        n_workers=n_workers,
+        threads_per_worker=threads_per_worker,
+        progress=progress,
+        desc="compare",
+        unit="problem",
+        variants=list(variants),
+        end_tolerance=end_tolerance,
+        repeats=repeats,
+    )
     records.sort(key=lambda r: (r.problem, [v.label for v in variants].index(r.method)))
     return records, where

@@ -34,6 +34,7 @@ from typing import Any
 
 import numpy as np
 
+from .._dask import run_on_dask
 from .._validation import positive_float
 from ..plans import Plan
 from ..vehicles import VehicleTrajectory, plan_vehicle
@@ -432,17 +433,6 @@ def run_scenario(
     return out
 
 
-def _import_distributed() -> Any:
-    try:
-        import dask.distributed as dd
-    except ImportError as exc:  # pragma: no cover - a dev dependency
-        raise ImportError(
-            "the robustness campaign runs on Dask; install it with: "
-            "pip install 'chainedform[distributed]'"
-        ) from exc
-    return dd
-
-
 def run_robustness(
     scenarios: Sequence[Scenario] | None = None,
     *,
@@ -499,62 +489,24 @@ def run_robustness(
             "TV-LQR rows are the first plans of the replanning runs); leave on_switch and "
             "error_threshold out"
         )
-    dd = _import_distributed()
-    import logging
-
-    cluster = None
-    if scheduler is None:
-        cluster = dd.LocalCluster(
-            n_workers=n_workers,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=":0",  # any free port: no clash with another cluster
-            silence_logs=logging.CRITICAL,
-        )
-        client = dd.Client(cluster)
-        where = f"local cluster ({n_workers} workers x 1 thread)"
-    else:
-        client = dd.Client(scheduler)
-        where = f"scheduler {scheduler}"
     tasks = [
         (s, list(range(lo, min(lo + chunk, n_runs))))
         for s in chosen
         for lo in range(0, n_runs, chunk)
     ]
-    bar = None
-    if progress:
-        try:
-            from tqdm.auto import tqdm
-        except ImportError:  # the bar is a convenience
-            bar = None
-        else:
-            bar = tqdm(total=len(tasks), desc="robustness", unit="task")
-    records: list[RunRecord] = []
     tic = time.perf_counter()
-    try:
-        futures = [
-            client.submit(
-                run_scenario,
-                s,
-                runs,
-                seed=seed,
-                uncertainty=unc,
-                tracking=design,
-                replanning=policy,
-                pure=False,
-            )
-            for s, runs in tasks
-        ]
-        for future in dd.as_completed(futures):
-            records.extend(future.result())
-            if bar is not None:
-                bar.update(1)
-    finally:
-        if bar is not None:
-            bar.close()
-        client.close()
-        if cluster is not None:
-            cluster.close()
+    records, where = run_on_dask(
+        run_scenario,
+        tasks,
+        scheduler=scheduler,
+        n_workers=n_workers,
+        progress=progress,
+        desc="robustness",
+        seed=seed,
+        uncertainty=unc,
+        tracking=design,
+        replanning=policy,
+    )
     order = {s.label: k for k, s in enumerate(chosen)}
     records.sort(
         key=lambda r: (order[f"{r.vehicle} / {r.method}"], CONTROLLERS.index(r.controller), r.run)
