@@ -132,10 +132,15 @@ def point_cost(
     """``J`` at levels ``s1 != s2``; ``inf`` at the pole ``s1 == s2`` or when inadmissible."""
     if s1 == s2:
         return math.inf
-    d0, d1, d2, d3, d4 = slot_displacements(s1, s2, x2, g2, d1_total, d3_total)
+    return admissible_cost(slot_displacements(s1, s2, x2, g2, d1_total, d3_total), w1, w2, order)
+
+
+def admissible_cost(disp: Slots, w1: float, w2: float, order: int) -> float:
+    """``J`` of five displacements, ``inf`` when one exceeds ``MAX_DISPLACEMENT``."""
+    d0, d1, d2, d3, d4 = disp
     mags = (abs(d0), abs(d1), abs(d2), abs(d3), abs(d4))
     if max(mags) <= MAX_DISPLACEMENT:
-        return magnitude_cost(mags, w1, w2, order)
+        return float(magnitude_cost(mags, w1, w2, order))
     return math.inf
 
 
@@ -159,10 +164,7 @@ def choice_of(
         disp = single_level_displacements(s1, x2, g2, d1_total)
     else:
         disp = slot_displacements(s1, s2, x2, g2, d1_total, d3_total)
-    d0, d1, d2, d3, d4 = disp
-    mags = (abs(d0), abs(d1), abs(d2), abs(d3), abs(d4))
-    value = magnitude_cost(mags, w1, w2, order) if max(mags) <= MAX_DISPLACEMENT else math.inf
-    return LevelChoice(float(s1), float(s2), disp, float(value))
+    return LevelChoice(float(s1), float(s2), disp, admissible_cost(disp, w1, w2, order))
 
 
 def grid_costs(
