@@ -306,3 +306,17 @@ def within(errors: Any, scales: Any, rtol: float, atol: float) -> tuple[bool, fl
     ratio = err / tol
     worst = float(np.nan if np.isnan(ratio).any() else np.max(ratio, initial=0.0))
     return bool(np.all(err <= tol)), worst
+
+
+def add_option_argument(
+    parser: Any, help_text: str = "any other planner option (repeatable)"
+) -> None:
+    """``--option NAME=VALUE`` (repeatable), parsed by :func:`parse_option`."""
+    parser.add_argument(
+        "--option",
+        action="append",
+        default=[],
+        type=parse_option,
+        metavar="NAME=VALUE",
+        help=help_text,
+    )

@@ -11,12 +11,12 @@ import numpy as np
 from ._common import (
     FIGURE_SUFFIXES,
     add_model_arguments,
+    add_option_argument,
     check_outputs,
     choose_method,
     format_table,
     model_from_args,
     number_list,
-    parse_option,
     state_from_numbers,
 )
 
@@ -56,13 +56,8 @@ def register(sub: Any) -> None:
         help="planning method (default: state_switching where it plans for the model, else "
         "the first method that does)",
     )
-    p.add_argument(
-        "--option",
-        action="append",
-        default=[],
-        type=parse_option,
-        metavar="NAME=VALUE",
-        help="any planner option, e.g. stage_duration=2 or max_input=1,2 (repeatable)",
+    add_option_argument(
+        p, "any planner option, e.g. stage_duration=2 or max_input=1,2 (repeatable)"
     )
     p.add_argument(
         "--switch-value",

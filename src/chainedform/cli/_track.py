@@ -11,6 +11,7 @@ import numpy as np
 
 from ._common import (
     add_model_arguments,
+    add_option_argument,
     check_animation_path,
     check_outputs,
     choose_method,
@@ -184,14 +185,7 @@ def register(sub: Any) -> None:
     p.add_argument("--method", default=None, help="planner (default: the model's default)")
     p.add_argument("--switch-value", type=float, default=None, help="state switching level c")
     p.add_argument("--phase-duration", type=float, default=None, help="phase duration in s")
-    p.add_argument(
-        "--option",
-        action="append",
-        default=[],
-        type=parse_option,
-        metavar="NAME=VALUE",
-        help="any other planner option (repeatable)",
-    )
+    add_option_argument(p)
     p.add_argument(
         "--controller",
         choices=("tvlqr", "open-loop"),

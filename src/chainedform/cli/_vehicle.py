@@ -13,6 +13,7 @@ import numpy as np
 from .._limits import MAX_FPS, MAX_FRAMES
 from ._common import (
     FIGURE_SUFFIXES,
+    add_option_argument,
     check_animation_path,
     check_outputs,
     format_table,
@@ -74,14 +75,7 @@ def _add_common(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--phase-duration", type=float, default=None, help="phase duration in s")
     p.add_argument("--profile", default=None, help="rest-to-rest profile (default sinusoid)")
-    p.add_argument(
-        "--option",
-        action="append",
-        default=[],
-        type=parse_option,
-        metavar="NAME=VALUE",
-        help="any other planner option (repeatable)",
-    )
+    add_option_argument(p)
     p.add_argument(
         "--max-angle-deg",
         type=float,
