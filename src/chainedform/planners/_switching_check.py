@@ -18,7 +18,7 @@ import numpy as np
 from .._validation import FloatArray
 from ..errors import SolverError
 from ..segments import Phase
-from ._verify import GOAL_RTOL
+from ._verify import GOAL_RTOL, TINY_SCALE
 
 __all__ = [
     "TINY_SCALE",
@@ -27,10 +27,6 @@ __all__ = [
     "level_conditioning",
     "rest_to_rest_end",
 ]
-
-#: Smallest size the relative tolerances refer to: below it the squares and powers in the
-#: figures of a phase (``D**2 / T**(2k - 1)``) leave the range of floating point.
-TINY_SCALE = 1e-150
 
 
 def rest_to_rest_end(
