@@ -30,7 +30,7 @@ from ._validation import (
 from .errors import InfeasibleError
 from .model import SECOND_ORDER, ChainedForm
 
-__all__ = ["PROBLEM_OPTIONS", "Problem", "as_model", "input_bounds"]
+__all__ = ["PROBLEM_OPTIONS", "SCALE_FLOOR", "Problem", "as_model", "input_bounds"]
 
 #: Keyword arguments of :func:`chainedform.plan` that belong to the problem, not the method.
 PROBLEM_OPTIONS = ("total_duration", "max_input", "max_abs_xi2")
@@ -79,6 +79,12 @@ def _at_rest(z: FloatArray, length: int) -> bool:
     if z.ndim == 1:  # a handful of numbers (the scalar planning path): Python is faster
         return not any(z[length:].tolist())
     return not z[..., length:].any()
+
+
+#: Smallest problem scale (squares and powers of smaller scales leave floating point).
+SCALE_FLOOR = 1e-150
+#: Problems per chunk of :meth:`Problem.row_scales`.
+_ROW_CHUNK = 1 << 13
 
 
 def _xi2_bound(value: Any, z0: FloatArray, zf: FloatArray) -> float:
@@ -315,9 +321,51 @@ class Problem:
 
     @property
     def scale(self) -> float:
-        """``max(1e-300, max abs)`` over start and goal positions: the problem's size."""
-        values = np.abs(np.concatenate([self.start_positions.ravel(), self.goal_positions.ravel()]))
-        return float(max(values.max(initial=0.0), 1e-300))
+        """The problem's size, the scale every plan's end error is measured against.
+
+        The largest of ``abs(z_i)`` and ``abs(z_i)**(1 / w_i)`` over the components of the
+        start and the goal (of every problem of a batch), at least ``SCALE_FLOOR``, with
+        ``w_i`` the component's weight in the chain's dilation (``xi1``, ``xi2`` weigh 1,
+        ``xi_j`` weighs ``j - 1``, every derivative alike): moving ``xi3`` by ``d`` needs
+        excursions of ``sqrt(d)`` in ``xi1`` and ``xi2`` whatever the plan.
+        """
+        cached = self.__dict__.get("_scale")
+        if cached is None:
+            values = self._values
+            if values is None:
+                cached = float(self.row_scales().max(initial=SCALE_FLOOR))
+            else:  # one problem: Python floats (the scalar planning path)
+                cached = max(self.__dict__["_size"], SCALE_FLOOR)
+                n = self.model.length
+                for i in range(2, len(values[0])) if n > 2 else ():
+                    w = i % n
+                    if w >= 2:
+                        c = max(abs(values[0][i]), abs(values[1][i]))
+                        if c > cached**w:
+                            cached = c ** (1.0 / w)
+            self.__dict__["_scale"] = cached
+        return cached
+
+    def row_scales(self) -> FloatArray:
+        """:attr:`scale` of each problem, shape ``(N,)`` (``(1,)`` for one problem)."""
+        n = self.model.length
+        start = np.atleast_2d(self.start_positions if self.start_at_rest else self.start)
+        goal = np.atleast_2d(self.goal_positions if self.goal_at_rest else self.goal)
+        out = np.full(max(start.shape[0], goal.shape[0]), SCALE_FLOOR)
+        # In chunks and column by column: fresh large temporaries cost more in page faults
+        # than the arithmetic, and numpy's max over rows of a few columns is slow.
+        for lo in range(0, len(out), _ROW_CHUNK):
+            rows = slice(lo, lo + _ROW_CHUNK)
+            part = out[rows]
+            for z in (start, goal):
+                block = z[rows] if z.shape[0] > 1 else z
+                for i in range(z.shape[1]):
+                    column = np.abs(block[:, i])
+                    np.maximum(part, column, out=part)
+                    w = i % n
+                    if w >= 2:
+                        np.maximum(part, column ** (1.0 / w), out=part)
+        return out
 
     def given(self) -> dict[str, Any]:
         """The bounds the caller gave, as metadata (only those not ``None``)."""

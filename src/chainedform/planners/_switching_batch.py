@@ -18,7 +18,7 @@ from ..errors import NotAtRestError, SolverError
 from ..problem import Problem
 from ._level_costs import STEP_INPUTS, slot_displacements
 from ._switching_options import SwitchingOptions
-from ._verify import GOAL_RTOL, TINY_SCALE, status
+from ._verify import GOAL_RTOL, status
 
 __all__ = ["plan_batch", "step_displacements"]
 
@@ -119,16 +119,18 @@ def plan_batch(
         np.full(5, dur),
         meta,
         problem.model,
-        _batch_landing(p0, pf, disp),
+        _batch_landing(p0, pf, disp, problem.row_scales()),
         pf,
     )
 
 
-def _batch_landing(p0: np.ndarray, pf: np.ndarray, disp: np.ndarray) -> dict[str, Any]:
+def _batch_landing(
+    p0: np.ndarray, pf: np.ndarray, disp: np.ndarray, scales: np.ndarray
+) -> dict[str, Any]:
     """The exact end positions of the five steps of every problem (the displacement algebra
     of :func:`._switching_check.rest_to_rest_end`) against the goals: the batch's status
     (largest end error and relative error over the batch), or ``SolverError`` naming the
-    problems that miss."""
+    problems that miss. ``scales`` are the problems' (:meth:`~chainedform.Problem.row_scales`)."""
     worst_error, worst_relative = 0.0, 0.0
     missed: list[int] = []
     # In chunks that stay in the allocator's cache: fresh large temporaries cost more in
@@ -142,16 +144,10 @@ def _batch_landing(p0: np.ndarray, pf: np.ndarray, disp: np.ndarray) -> dict[str
         level1 = a[:, 1] + d[:, 0]
         level2 = level1 + d[:, 2]
         miss3 = np.abs(a[:, 2] + level1 * d[:, 1] + level2 * d[:, 3] - b[:, 2])
-        # The scale of ._verify.problem_scale, column by column (a max over rows of 3 is
-        # slow in numpy): the largest magnitude, or the root of xi3's where it is larger.
-        size = np.maximum(np.abs(a), np.abs(b))
-        scale = np.maximum(np.maximum(size[:, 0], size[:, 1]), size[:, 2])
-        np.maximum(scale, np.sqrt(size[:, 2]), out=scale)
-        np.maximum(scale, TINY_SCALE, out=scale)
         miss1 = np.abs(a[:, 0] + d[:, 1] + d[:, 3] - b[:, 0])
         miss2 = np.abs(level2 + d[:, 4] - b[:, 1])
         error = np.maximum(np.maximum(miss1, miss2), miss3)
-        relative = error / scale
+        relative = error / scales[lo : lo + _LANDING_CHUNK]
         top = float(relative.max(initial=0.0))
         if not top <= GOAL_RTOL:  # NaN included: then find the problems that miss
             missed.extend((np.flatnonzero(~(relative <= GOAL_RTOL)) + lo).tolist())

@@ -1,7 +1,7 @@
 """Private: the check every planner makes before it returns a plan, and the status it records.
 
 A plan is returned only when its exact end state is the goal to ``GOAL_RTOL`` of the
-problem's own scale (:func:`problem_scale`, with no absolute
+problem's own scale (:attr:`~chainedform.Problem.scale`, with no absolute
 floor), and every bound the caller gave holds by exact peak computation. The result
 is recorded as ``plan.status`` (see :data:`STATUS_KEYS`), which
 :func:`chainedform.plan` requires of every planner.
@@ -21,7 +21,7 @@ from .._validation import FloatArray
 from ..errors import InfeasibleError, SolverError
 from ..model import ChainedForm
 from ..plans import Plan
-from ..problem import Problem
+from ..problem import SCALE_FLOOR, Problem
 
 __all__ = [
     "BOUND_RTOL",
@@ -29,7 +29,6 @@ __all__ = [
     "STATUS_KEYS",
     "TINY_SCALE",
     "chain_weights",
-    "problem_scale",
     "relative_error",
     "status",
     "verify_plan",
@@ -42,10 +41,10 @@ GOAL_RTOL = 1e-9
 #: Relative slack on the bounds (rounding only).
 BOUND_RTOL = 1e-9
 #: Smallest problem scale (squares and powers of smaller scales leave floating point).
-TINY_SCALE = 1e-150
+TINY_SCALE = SCALE_FLOOR
 #: Keys of ``plan.status``: ``verified`` (bool), ``end_error`` (largest absolute
 #: difference of the exact end state and the goal), ``relative_error`` (the same,
-#: relative to the problem's scale, see :func:`problem_scale`), ``tolerance`` (the
+#: relative to the problem's scale, see :attr:`~chainedform.Problem.scale`), ``tolerance`` (the
 #: largest relative error accepted),
 #: ``margins`` (bound minus exact peak, per bound given: ``max_input`` as ``[m1, m2]``,
 #: ``max_abs_xi2``), and ``solver`` where a numerical solver ran (its own report).
@@ -64,22 +63,6 @@ def chain_weights(model: ChainedForm) -> FloatArray:
     out = np.tile(weights, model.order)
     out.flags.writeable = False
     return out
-
-
-def problem_scale(problem: Problem) -> float:
-    """The problem's scale: the largest of ``abs(z_i)`` and ``abs(z_j)**(1 / w_j)`` over the
-    start's and the goal's components (``w_j`` from :func:`chain_weights`), at least
-    ``TINY_SCALE``.
-
-    The roots count because moving ``xi3`` by ``d`` needs excursions of ``sqrt(d)`` in
-    ``xi1`` and ``xi2`` whatever the plan (``xi_j`` weighs ``j - 1`` in the chain's
-    dilation), so their rounding is measured against that.
-    """
-    w = chain_weights(problem.model)
-    size = np.maximum(np.abs(problem.start), np.abs(problem.goal))
-    if size.ndim == 2:
-        size = size.max(axis=0)
-    return float(max(np.max(size), np.max(size ** (1.0 / w)), TINY_SCALE))
 
 
 def relative_error(end: np.ndarray, goal: np.ndarray, scale: float) -> float:
@@ -156,7 +139,7 @@ def verify_plan(
     """
     z_end = plan.final_state if end is None else end
     error = float(np.max(np.abs(z_end - problem.goal)))
-    relative = relative_error(z_end, problem.goal, problem_scale(problem))
+    relative = relative_error(z_end, problem.goal, problem.scale)
     if not relative <= GOAL_RTOL:
         raise SolverError(
             f"{method}: the exact end state misses the goal by {error!r} (relative "
@@ -196,12 +179,8 @@ def verify_result(result: Any, problem: Problem, method: str) -> Any:
         return verify_plan(result, problem, method, hint=hint)
     end = np.asarray(result.final_state)
     goal = np.broadcast_to(problem.goal, end.shape)
-    start = np.broadcast_to(problem.start, end.shape)
-    w = chain_weights(problem.model)
-    size = np.maximum(np.abs(start), np.abs(goal))
-    scale = np.maximum(np.maximum(size.max(axis=1), (size ** (1.0 / w)).max(axis=1)), TINY_SCALE)
     error = np.abs(end - goal).max(axis=1)
-    relative = error / scale
+    relative = error / problem.row_scales()
     missed = np.flatnonzero(~(relative <= GOAL_RTOL))
     if missed.size:
         raise SolverError(

@@ -58,7 +58,7 @@ from ._min_energy_length3 import Length3Solution, solve_length3
 from ._min_energy_long import LONG_CHAIN_PIECES, solve_long_chain
 from ._registry import plan as _plan
 from ._registry import register_planner
-from ._verify import chain_weights, problem_scale
+from ._verify import chain_weights
 
 __all__ = [
     "DEFAULT_DURATION",
@@ -117,7 +117,7 @@ SUPPORTED_MODELS = (
 BATCH_MODELS = ModelSet.of((1, 2, 3, 4, 5), (3,))
 
 
-#: Problems whose scale (:func:`._verify.problem_scale`) lies outside
+#: Problems whose scale (:attr:`~chainedform.Problem.scale`) lies outside
 #: ``[1 / SCALE_RANGE, SCALE_RANGE]`` are solved through the chain's dilation at size 1.
 SCALE_RANGE = 1e3
 
@@ -223,7 +223,7 @@ def solve(problem: Problem, *, n_coefficients: Any = None) -> Plan | PolynomialB
     z0, zf = problem.start, problem.goal
     if problem.is_trivial:
         return Plan._trusted(np.array(z0, dtype=np.float64), (), _empty_meta(zf, T, K), model)
-    rho = problem_scale(problem)
+    rho = problem.scale
     if not 1.0 / SCALE_RANGE <= rho <= SCALE_RANGE:
         return _rescaled(problem, rho, K)
     k = model.order

@@ -60,7 +60,7 @@ from ._switching_options import (
     resolve_options,
 )
 from ._two_level import BOUND_RTOL, PlannedSegments, plan_segments
-from ._verify import TINY_SCALE, status
+from ._verify import status
 
 __all__ = [
     "STATE_SWITCHING_CAPABILITIES",
@@ -196,7 +196,7 @@ def solve_state_switching(
         empty = Plan._trusted(z0, (), _meta(opts, goal), problem.model)
         empty._record_status(status(0.0, 0.0))
         return empty
-    scale = _position_scale(problem, start, goal)
+    scale = problem.scale
     if opts.sequence == "paper" and not problem.start_at_rest:
         raise NotAtRestError(
             f"start must be at rest (velocities zero) for the paper's sequence, got derivatives "
@@ -231,20 +231,6 @@ def solve_state_switching(
     if best is None:
         raise SolverError(reason)
     return best
-
-
-def _position_scale(problem: Problem, start: Sequence[float], goal: Sequence[float]) -> float:
-    """:func:`._verify.problem_scale` of a length-3 problem from its Python floats (the hot
-    path): the largest magnitude, or the root of ``xi3``'s (and its derivatives') where it
-    is larger."""
-    big = max(problem.magnitude, TINY_SCALE)
-    xi3 = max(abs(start[2]), abs(goal[2]))
-    if not (problem.start_at_rest and problem.goal_at_rest):
-        n = problem.model.length  # derivatives of xi3 weigh 2 as well
-        xi3 = max((xi3, *map(abs, start[n + 2 :: n]), *map(abs, goal[n + 2 :: n])))
-    if xi3 > big * big:  # xi3 weighs 2 in the chain's dilation: its root is larger
-        big = math.sqrt(xi3)
-    return big
 
 
 def _planned(
