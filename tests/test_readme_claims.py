@@ -66,3 +66,13 @@ def test_vehicle_resimulation_figure() -> None:
     sim = cf.simulate_vehicle(traj)
     end = np.asarray(sim.final_state)
     assert np.max(np.abs(end)) < 1e-11
+
+
+def test_min_time_figure() -> None:
+    # The shortest motion of the paper's problem under abs(u1), abs(u2) <= 1, against the
+    # OCP's minimum time (IPOPT, N = 200, best of several starts).
+    _quoted("3.6303 s on the paper's problem with `U = (1, 1)`")
+    _quoted("against the OCP's 3.6304 s")
+    plan = cf.plan(*PAPER, method="min_time", max_input=(1.0, 1.0))
+    assert round(plan.duration, 4) == 3.6303
+    assert np.all(plan.peak_inputs() <= 1.0 + 1e-9)
