@@ -27,6 +27,7 @@ from numpy.typing import ArrayLike
 
 from .._validation import FloatArray
 from ._min_energy_chain import ChainProblem
+from ._min_energy_newton import solve_stacked
 
 __all__ = ["ChainResult", "chain_starts", "solve_chain"]
 
@@ -73,16 +74,7 @@ class ChainResult:
 
 def _solve(A: FloatArray, b: FloatArray) -> FloatArray:
     """Batched ``A x = b`` (``b`` of shape (S, k)); singular rows give NaN."""
-    try:
-        return np.asarray(np.linalg.solve(A, b[:, :, None])[:, :, 0], dtype=np.float64)
-    except np.linalg.LinAlgError:
-        out = np.full(b.shape, np.nan)
-        for i in range(A.shape[0]):
-            try:
-                out[i] = np.linalg.solve(A[i], b[i])
-            except np.linalg.LinAlgError:
-                pass
-        return out
+    return solve_stacked(A, b[:, :, None])[:, :, 0]
 
 
 def chain_starts(problem: ChainProblem, base: ArrayLike | None, count: int = 16) -> FloatArray:
