@@ -451,3 +451,38 @@ def test_public_function_is_the_registered_method():
     assert direct.meta == via.meta and direct.model == cf.SECOND_ORDER
     with pytest.raises(TypeError, match="unknown option"):
         min_energy(PAPER_START, (0, 0, 0), horizon=3.0)
+
+
+@pytest.mark.parametrize("order", [1, 2, 3])
+def test_certificate_screen_agrees_with_the_eigenvalues(order):
+    """The norm screen of ``certifiable`` decides exactly as ``margins``, also within
+    rounding of the boundary ``sigma_max(B(lam)) = 1``."""
+    from chainedform.planners._min_energy_newton import CERTIFICATE_TOL, certifiable, margins
+    from chainedform.planners._reduced import _quadratic_part
+
+    Q = _quadratic_part(end_condition_maps(8 if order < 3 else 10, order))
+    rng = np.random.default_rng(order)
+    edge = rng.normal(size=(4000, order))
+    edge /= (1.0 - margins(Q, edge))[:, None]  # on the boundary
+    lam = edge * rng.uniform(0.0, 2.0, size=(4000, 1))
+    edge *= 1.0 + rng.uniform(-3.0, 3.0, size=(4000, 1)) * CERTIFICATE_TOL
+    for x in (lam, edge):
+        expected = margins(Q, x) >= -CERTIFICATE_TOL
+        assert expected.any() and not expected.all()
+        np.testing.assert_array_equal(certifiable(Q, x), expected)
+
+
+def test_grid_starts_are_distinct():
+    """Each bracketed grid start (a grid corner of one problem) is started once."""
+    from chainedform.planners._min_energy_grid import grid_rows
+    from chainedform.planners._reduced import reduce_batch
+
+    rng = np.random.default_rng(3)
+    z0 = np.concatenate([rng.uniform(-2.0, 2.0, (40, 3)), np.zeros((40, 3))], axis=1)
+    zf = np.zeros((40, 6))
+    maps = end_condition_maps(8, 2)
+    pid, lam, _ = grid_rows(maps, reduce_batch(maps, z0, zf, 4.0), np.arange(40))
+    key = np.concatenate([pid[:, None], lam], axis=1)
+    assert pid.size > 40
+    assert np.unique(key, axis=0).shape[0] == pid.size
+    assert np.all(np.diff(pid) >= 0)  # grouped by problem

@@ -57,7 +57,7 @@ _ONE_MINUS_S = np.array([0.5, -0.5])
 _S = np.array([0.5, 0.5])
 
 
-def _mean(c: FloatArray) -> float:
+def _mean(c: np.ndarray) -> float:
     """``int_0^1 f(s) ds`` of a Legendre series ``c`` in ``x = 2 s - 1`` (its ``P_0`` term)."""
     return float(c[0]) if c.size else 0.0
 
@@ -218,7 +218,7 @@ def end_state(
     out = np.empty((k, 3))
     for d in range(k):
         p = k - 1 - d
-        taylor = sum(w[e] / math.factorial(e - d) for e in range(d, k))
+        taylor = np.sum([w[e] / math.factorial(e - d) for e in range(d, k)], axis=0)
         mom = maps.moments[p]
         out[d, 0] = taylor[0] + mom[0] @ a
         out[d, 1] = taylor[1] + mom[0] @ b

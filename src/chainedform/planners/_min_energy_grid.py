@@ -100,6 +100,9 @@ def _chunk_rows(
     aa = np.where(best % 2 == 1, (a + 1) % A, a)
     ll = np.where(best >= 2, l_ + 1, l_)
     gi = aa * L + ll
+    # Neighbouring cells often share their best corner: start from each corner once.
+    first = np.sort(np.unique(p * (A * L) + gi, return_index=True)[1])
+    p, gi = p[first], gi[first]
     return pids[p], flat[gi], Y[p, gi]
 
 

@@ -26,6 +26,7 @@ __all__ = [
     "CERTIFICATE_TOL",
     "RowOutcome",
     "best_rows",
+    "certifiable",
     "derived",
     "margins",
     "newton_rows",
@@ -50,7 +51,7 @@ CONVERGED, EXHAUSTED, FAILED, STOPPED = 0, 1, 2, 3
 #: Matrices derived from ``Q``, keyed by ``id(Q)`` (the cached ``Q`` of
 #: ``_reduced._quadratic_part`` is shared by every problem of one basis size).
 _DERIVED: dict[int, tuple[FloatArray, tuple[FloatArray, FloatArray]]] = {}
-_PRODUCTS: dict[int, tuple[FloatArray, tuple[FloatArray, FloatArray]]] = {}
+_PRODUCTS: dict[int, tuple[FloatArray, FloatArray]] = {}
 
 #: Signs of the adjugate of a 2 x 2 matrix ``[[a, b], [c, d]] -> [[d, -b], [-c, a]]``.
 _ADJUGATE_SIGNS = np.array([[1.0, -1.0], [-1.0, 1.0]])
@@ -72,18 +73,14 @@ def derived(Q: FloatArray) -> tuple[FloatArray, FloatArray]:
     return out
 
 
-def _products(Q: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """The transposed blocks ``B_i^T`` flattened (k, m*m) and the products ``B_i^T B_j``
-    flattened (k*k, m*m): ``B^T = lam @ first``, ``B^T B = (lam_i lam_j) @ second``."""
+def _products(Q: FloatArray) -> FloatArray:
+    """The products ``B_i^T B_j`` flattened (k*k, m*m): ``B^T B = (lam_i lam_j) @ products``."""
     hit = _PRODUCTS.get(id(Q))
     if hit is not None and hit[0] is Q:
         return hit[1]
     m = Q.shape[1] // 2
     blocks = [Qi[m:, :m] for Qi in Q]
-    out = (
-        np.stack([b.T.ravel() for b in blocks]),
-        np.stack([(bi.T @ bj).ravel() for bi in blocks for bj in blocks]),
-    )
+    out = np.stack([(bi.T @ bj).ravel() for bi in blocks for bj in blocks])
     if len(_PRODUCTS) >= 32:
         _PRODUCTS.clear()
     _PRODUCTS[id(Q)] = (Q, out)
@@ -122,6 +119,25 @@ def margins(Q: FloatArray, lam: FloatArray) -> FloatArray:
     B = (np.asarray(lam, dtype=np.float64) @ derived(Q)[1]).reshape(-1, m, m)
     top = np.linalg.eigvalsh(B.transpose(0, 2, 1) @ B)[:, -1]
     return np.asarray(1.0 - np.sqrt(np.maximum(top, 0.0)), dtype=np.float64)
+
+
+def certifiable(Q: FloatArray, lam: FloatArray) -> np.ndarray:
+    """Whether ``H(lam) >= -CERTIFICATE_TOL I`` for multipliers (S, k): (S,) bool, as
+    ``margins(Q, lam) >= -CERTIFICATE_TOL``.
+
+    ``sigma_max(B)**2`` lies between the largest squared column norm of ``B`` and its squared
+    Frobenius norm; only the rows these do not decide (by a margin far above rounding) need
+    the eigenvalues.
+    """
+    m = Q.shape[1] // 2
+    B = (np.asarray(lam, dtype=np.float64) @ derived(Q)[1]).reshape(-1, m, m)
+    col2 = np.square(B).sum(axis=1)  # (S, m) squared column norms
+    limit = (1.0 + CERTIFICATE_TOL) ** 2
+    out = col2.sum(axis=1) <= limit * (1.0 - 1e-9)
+    open_ = ~out & (col2.max(axis=1) <= limit * (1.0 + 1e-9))
+    if open_.any():
+        out[open_] = margins(Q, lam[open_]) >= -CERTIFICATE_TOL
+    return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -190,7 +206,7 @@ def newton_rows(
     n = Q.shape[1]
     m, n_con = n // 2, Q.shape[0]
     Qcat, Bflat = derived(Q)
-    BTflat, BTBflat = _products(Q)
+    BTBflat = _products(Q)
     eye = np.eye(m).ravel()
     out_y = np.array(y, dtype=np.float64)
     out_lam = np.array(lam, dtype=np.float64)
@@ -198,87 +214,71 @@ def newton_rows(
     certified = np.zeros(R, dtype=bool)
     stopped = np.zeros(n_problems, dtype=bool)
     scale_p = 1.0 + np.abs(kappa).max(axis=1)
-    rows = np.arange(R)
-    yw, lw, fw = out_y.copy(), out_lam.copy(), f[pid]
-    khw, scw, pw = 0.5 * kappa[pid], scale_p[pid], pid
-    bw = None if budget is None else np.asarray(budget)
-    hist = np.full((R, 3), np.inf)
+    # Working set, compacted once per step: rows, problems and budgets; y, lam; f, kappa / 2.
+    rows, pw = np.arange(R), pid
+    bw = np.full(R, max_iter + 1) if budget is None else np.asarray(budget)
+    yw, lw, fw, khw, scw = out_y.copy(), out_lam.copy(), f[pid], 0.5 * kappa[pid], scale_p[pid]
+    hist = np.full((R, 3), np.inf)  # ring buffer of the last three residuals
+    bad = None  # rows whose last step was not finite
     with np.errstate(all="ignore"):
         for it in range(max_iter + 1):
-            if bw is not None and it and (bw <= it).any():
-                spent = bw <= it
-                out_y[rows[spent]], out_lam[rows[spent]] = yw[spent], lw[spent]
-                keep = ~spent
-                rows, pw, bw, hist = rows[keep], pw[keep], bw[keep], hist[keep]
-                yw, lw, fw, khw, scw = yw[keep], lw[keep], fw[keep], khw[keep], scw[keep]
             S = rows.shape[0]
-            if S == 0:
-                break
-            W = (yw @ Qcat).reshape(S, n_con, n) + fw  # rows Q_i y + f_i
-            r = yw + (lw[:, None, :] @ W)[:, 0]
+            # WR = [Q_0 y + f_0, .., Q_{k-1} y + f_{k-1}, y + sum lam_i (Q_i y + f_i)]
+            WR = np.empty((S, n_con + 1, n))
+            W = WR[:, :n_con]
+            np.add((yw @ Qcat).reshape(S, n_con, n), fw, out=W)
+            r = WR[:, n_con]
+            np.add(yw, (lw[:, None, :] @ W)[:, 0], out=r)
             # c_i / 2, so that the KKT matrix is symmetric.
             c = 0.5 * ((W + fw) @ yw[:, :, None])[:, :, 0] + khw
-            yy = np.square(yw).sum(axis=1)
-            err = np.abs(np.concatenate([r, c], axis=1)).max(axis=1)
-            done = err <= rtol * (scw + yy)
+            err = np.maximum(np.abs(r).max(axis=1), np.abs(c).max(axis=1))
+            done = err <= rtol * (scw + np.square(yw).sum(axis=1))
+            drop = bw <= it  # budget spent: stays EXHAUSTED
+            if bad is not None:
+                status[rows[bad]] = FAILED
+                drop |= bad
+            done &= ~drop
             if it >= STALL_AFTER:
                 # Not converging: the residual has not halved in the last three steps.
-                stall = ~done & (err > STALL_RATIO * hist[:, 0])
-                if stall.any():
-                    status[rows[stall]] = FAILED
-                    out_y[rows[stall]], out_lam[rows[stall]] = yw[stall], lw[stall]
-            else:
-                stall = None
-            hist = np.concatenate([hist[:, 1:], err[:, None]], axis=1)
-            if stall is not None and stall.any():
-                go = ~stall
-                rows, yw, lw, fw, khw, scw, pw = (a[go] for a in (rows, yw, lw, fw, khw, scw, pw))
-                hist, W, r, c, done, yy = hist[go], W[go], r[go], c[go], done[go], yy[go]
-                if bw is not None:
-                    bw = bw[go]
-                S = rows.shape[0]
-                if S == 0:
-                    break
+                stall = ~done & ~drop & (err > STALL_RATIO * hist[:, it % 3])
+                status[rows[stall]] = FAILED
+                drop |= stall
+            hist[:, it % 3] = err
             if done.any():
                 hit = rows[done]
                 status[hit] = CONVERGED
-                out_y[hit], out_lam[hit] = yw[done], lw[done]
                 if certify:
-                    ok = margins(Q, lw[done]) >= -CERTIFICATE_TOL
+                    ok = certifiable(Q, lw[done])
                     certified[hit] = ok
                     stopped[pw[done][ok]] = True
-                keep = ~done & ~stopped[pw]
-                rows, yw, lw, fw, khw, scw, pw = (a[keep] for a in (rows, yw, lw, fw, khw, scw, pw))
-                hist = hist[keep]
-                W, r, c = W[keep], r[keep], c[keep]
-                if bw is not None:
-                    bw = bw[keep]
+                drop |= done | stopped[pw]
+            last = it == max_iter
+            if last:
+                drop[:] = True
+            if drop.any():
+                out_y[rows[drop]], out_lam[rows[drop]] = yw[drop], lw[drop]
+                keep = ~drop
+                rows, pw, bw, hist = rows[keep], pw[keep], bw[keep], hist[keep]
+                yw, lw, fw, khw, scw = yw[keep], lw[keep], fw[keep], khw[keep], scw[keep]
+                WR, c = WR[keep], c[keep]
                 S = rows.shape[0]
-                if S == 0:
-                    break
-            if it == max_iter:
+            if last or S == 0:
                 break
+            W = WR[:, :n_con]
             B = (lw @ Bflat).reshape(S, m, m)
-            Bt = (lw @ BTflat).reshape(S, m, m)
             A = (eye - (lw[:, :, None] * lw[:, None, :]).reshape(S, -1) @ BTBflat).reshape(S, m, m)
-            Rhs = np.concatenate([W, r[:, None, :]], axis=1).transpose(0, 2, 1)  # (S, n, k+1)
+            Rhs = WR.transpose(0, 2, 1)  # (S, n, k + 1)
             u, v = Rhs[:, :m], Rhs[:, m:]
             X = np.empty((S, n, n_con + 1))  # H^-1 [w_0, .., w_{k-1}, r]
-            p = X[:, :m] = solve_stacked(A, u - Bt @ v)
+            p = X[:, :m] = solve_stacked(A, u - B.transpose(0, 2, 1) @ v)
             np.subtract(v, B @ p, out=X[:, m:])
             G = W @ X  # (S, k, k + 1): W^T H^-1 [W, r]
             d = _schur_solve(G[:, :, :n_con], c - G[:, :, n_con])
             yw = yw - X[:, :, n_con] - (X[:, :, :n_con] @ d[:, :, None])[:, :, 0]
             lw = lw + d
-            ok = np.isfinite(d.sum(axis=1)) & (np.square(yw).sum(axis=1) <= 1e12 * scw)
-            if not ok.all():
-                status[rows[~ok]] = FAILED
-                rows, yw, lw, fw, khw, scw, pw = (a[ok] for a in (rows, yw, lw, fw, khw, scw, pw))
-                hist = hist[ok]
-                if bw is not None:
-                    bw = bw[ok]
-    if rows.shape[0]:
-        out_y[rows], out_lam[rows] = yw, lw
+            bad = ~(np.isfinite(d.sum(axis=1)) & (np.square(yw).sum(axis=1) <= 1e12 * scw))
+            if not bad.any():
+                bad = None
     status[(status != CONVERGED) & stopped[pid]] = STOPPED
     return RowOutcome(out_y, out_lam, status, certified, stopped)
 
