@@ -486,3 +486,53 @@ def test_grid_starts_are_distinct():
     assert pid.size > 40
     assert np.unique(key, axis=0).shape[0] == pid.size
     assert np.all(np.diff(pid) >= 0)  # grouped by problem
+
+
+@pytest.mark.parametrize("K", [5, 8, 12])
+def test_dual_crossings_match_the_whole_grid(K):
+    """The bucketed search finds exactly the arcs of the full 1440-angle test."""
+    from chainedform.planners._kkt_starts import _dual_grid, dual_crossings
+
+    maps = end_condition_maps(K, 2)
+    rng = np.random.default_rng(K)
+    kappa = rng.normal(size=(3000, 2)) * 10.0 ** rng.uniform(-4, 4, size=(3000, 1))
+    kappa = np.concatenate([kappa, np.eye(2), -np.eye(2), [[1.0, -1.0], [0.0, 0.0]]])
+    _, q, q_next = _dual_grid(maps)
+    cross = kappa[:, 1:] * q[:, 0] - kappa[:, :1] * q[:, 1]
+    cross_next = kappa[:, 1:] * q_next[:, 0] - kappa[:, :1] * q_next[:, 1]
+    hit = (np.sign(cross) != np.sign(cross_next)) & (kappa @ q.T < 0) & (kappa @ q_next.T < 0)
+    pid, gi = np.nonzero(hit)
+    got_pid, got_gi, angle = dual_crossings(maps, kappa)
+    assert np.array_equal(got_pid, pid) and np.array_equal(got_gi, gi)
+    # The interpolated angle is where q x kappa vanishes on the chord of the arc.
+    assert np.all(angle >= 2.0 * np.pi * gi / q.shape[0] - 1e-12)
+    assert np.all(angle <= 2.0 * np.pi * (gi + 1) / q.shape[0] + 1e-12)
+
+
+def test_ray_bound_is_a_valid_bound_above_the_dual_on_its_grid():
+    """The refined ray maximum is at least ``d(lam)`` (dense algebra) at every coarse grid
+    point inside the region, and at most the energy of the plan (weak duality)."""
+    from chainedform.planners._min_energy_bound import _eps_grid, _ray_bound, _ray_grid
+    from chainedform.planners._reduced import reduce_batch
+
+    maps = end_condition_maps(8, 2)
+    rng = np.random.default_rng(7)
+    z0 = rng.uniform(-2.0, 2.0, size=(6, 3))
+    zf = np.zeros((6, 3))
+    red = reduce_batch(maps, np.concatenate([z0, np.zeros((6, 3))], 1), np.zeros((6, 6)), 4.0)
+    bound = _ray_bound(maps, red.f, red.kappa, red.offset)
+    dirs, _, S, _ = _ray_grid(maps)
+    Q = red.Q
+    for i in range(6):
+        best = red.offset[i]
+        for e, s1 in zip(dirs, S[:, 0], strict=True):
+            for eps in _eps_grid()[::5]:
+                lam = e * (1.0 - eps) / s1
+                H = np.eye(Q.shape[1]) + np.einsum("k,kab->ab", lam, Q)
+                if np.linalg.eigvalsh(H)[0] <= 1e-9:
+                    continue
+                fl = lam @ red.f[i]
+                best = max(best, red.offset[i] + lam @ red.kappa[i] - fl @ np.linalg.solve(H, fl))
+        assert bound[i] >= best - 1e-9 * abs(best)
+        plan = cf.plan(z0[i], zf[i], method="min_energy")
+        assert bound[i] / 4.0**3 <= plan.meta["energy"] * (1.0 + 1e-12)

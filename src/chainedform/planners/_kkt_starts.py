@@ -157,6 +157,68 @@ def _dual_grid(maps: EndConditionMaps) -> tuple[FloatArray, FloatArray, FloatArr
     return angles, q, q_next
 
 
+#: Buckets of the angle of ``-kappa`` for :func:`dual_crossings`.
+_DUAL_BUCKETS = 2048
+
+
+@lru_cache(maxsize=64)
+def _dual_buckets(maps: EndConditionMaps) -> tuple[np.ndarray, np.ndarray]:
+    """Per bucket of the angle of ``-kappa``: the dual-grid arcs ``[q_j, q_{j+1}]`` that can
+    hold it (padded with ``-1``), shape (buckets, M), and their validity.
+
+    A dual angle at arc ``j`` needs ``q_j`` and ``q_{j+1}`` in the open half-plane
+    ``kappa . x < 0`` with ``q x kappa`` changing sign between them, i.e. ``-kappa`` on the
+    short arc from ``q_j`` to ``q_{j+1}``; each arc is listed in the buckets it covers and
+    one more on each side (rounding).
+    """
+    _, q, q_next = _dual_grid(maps)
+    width = 2.0 * np.pi / _DUAL_BUCKETS
+    start = np.arctan2(q[:, 1], q[:, 0])
+    turn = np.angle(np.exp(1j * (np.arctan2(q_next[:, 1], q_next[:, 0]) - start)))
+    lo = np.floor((start + np.minimum(turn, 0.0)) / width).astype(int) - 1
+    hi = np.floor((start + np.maximum(turn, 0.0)) / width).astype(int) + 1
+    usable = (np.abs(turn) < np.pi) & (np.hypot(*q.T) > 0) & (np.hypot(*q_next.T) > 0)
+    lists: list[list[int]] = [[] for _ in range(_DUAL_BUCKETS)]
+    for j in np.flatnonzero(usable):
+        for b in range(lo[j], hi[j] + 1):
+            lists[b % _DUAL_BUCKETS].append(int(j))
+    M = max(1, max(len(x) for x in lists))
+    cand = np.full((_DUAL_BUCKETS, M), -1)
+    for b, x in enumerate(lists):
+        cand[b, : len(x)] = sorted(x)
+    valid = cand >= 0
+    for arr in (cand, valid):
+        arr.setflags(write=False)
+    return cand, valid
+
+
+def dual_crossings(
+    maps: EndConditionMaps, kappa: FloatArray
+) -> tuple[np.ndarray, np.ndarray, FloatArray]:
+    """Order 2, for problems ``kappa`` (N, 2): every dual-grid arc ``j`` where the boundary
+    normal ``q`` turns through ``-kappa`` (sign change of ``q x kappa`` with
+    ``q . kappa < 0`` at both ends), as problem index, arc index (grouped by problem, arcs
+    ascending) and the interpolated angle. Only the arcs cached for the bucket of
+    ``-kappa``'s angle are tested, with the test of the whole grid."""
+    angles, q, q_next = _dual_grid(maps)
+    cand, valid = _dual_buckets(maps)
+    width = 2.0 * np.pi / _DUAL_BUCKETS
+    psi = np.arctan2(-kappa[:, 1], -kappa[:, 0])
+    bucket = np.floor(psi / width).astype(np.intp) % _DUAL_BUCKETS
+    arcs = cand[bucket]  # (N, M)
+    qa, qb = q[arcs], q_next[arcs]  # (N, M, 2)
+    k0, k1 = kappa[:, None, 0], kappa[:, None, 1]
+    cross, cross_next = qa[..., 0] * k1 - qa[..., 1] * k0, qb[..., 0] * k1 - qb[..., 1] * k0
+    dot, dot_next = qa[..., 0] * k0 + qa[..., 1] * k1, qb[..., 0] * k0 + qb[..., 1] * k1
+    hit = valid[bucket] & (np.sign(cross) != np.sign(cross_next)) & (dot < 0) & (dot_next < 0)
+    pid, col = np.nonzero(hit)
+    gi = arcs[pid, col]
+    f_lo, f_hi = cross[pid, col], cross_next[pid, col]
+    frac = np.divide(f_lo, f_lo - f_hi, out=np.full(f_lo.shape, 0.5), where=f_lo != f_hi)
+    t = angles[gi] + np.clip(frac, 0.0, 1.0) * (2.0 * np.pi / angles.size)
+    return pid, gi, t
+
+
 def _dual_angles(maps: EndConditionMaps, kappa: FloatArray) -> FloatArray:
     """Order 2: unit directions where the boundary normal ``q`` points along ``-kappa``.
 

@@ -59,6 +59,21 @@ def _ray_grid(maps: EndConditionMaps) -> tuple[FloatArray, FloatArray, FloatArra
     return (directions, *_svd(maps, directions))
 
 
+#: Order 2: the refinements step by a quarter of the previous angle step, so every angle
+#: they try lies on this finer grid (16 times the coarse one), whose SVDs are cached.
+_REFINE = 4
+
+
+@lru_cache(maxsize=32)
+def _fine_grid(maps: EndConditionMaps) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Order 2: :func:`_ray_grid` on ``N_DIRECTIONS * _REFINE**2`` equal angles."""
+    directions = np.asarray(_directions(2, N_DIRECTIONS * _REFINE**2), dtype=np.float64)
+    out = (directions, *_svd(maps, directions))
+    for arr in out:
+        arr.setflags(write=False)
+    return out
+
+
 def _svd(
     maps: EndConditionMaps, directions: FloatArray
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -121,15 +136,16 @@ def _ray_bound(
         log_eps = -np.log10(eps[np.arange(P), di, ti])
         width_e = 1.0
         if maps.order == 2:
-            angle = np.arctan2(dirs[di, 1], dirs[di, 0])
-            width_a = 2.0 * np.pi / D
+            fine = _fine_grid(maps)
+            n_fine = fine[0].shape[0]
+            angle = di * _REFINE**2  # index on the fine grid
+            width_a = _REFINE
         for _ in range(2):
             offs_e = np.linspace(-width_e, width_e, 9)
             le = np.clip(log_eps[:, None] + offs_e, 1e-3, 15.0)
             if maps.order == 2:
-                a = angle[:, None] + np.linspace(-width_a, width_a, 9)
-                e_loc = np.stack([np.cos(a), np.sin(a)], axis=-1)  # (P, 9, 2)
-                Ul, Sl, Vl = _svd(maps, e_loc)
+                a = (angle[:, None] + np.arange(-4, 5) * width_a) % n_fine  # (P, 9)
+                e_loc, Ul, Sl, Vl = (x[a] for x in fine)
             else:
                 e_loc = np.broadcast_to(dirs[di][:, None, :], (P, 1, maps.order))
                 Ul, Sl, Vl = _svd(maps, e_loc)
@@ -144,7 +160,7 @@ def _ray_bound(
             log_eps = np.where(better, le[np.arange(P), tj], log_eps)
             if maps.order == 2:
                 angle = np.where(better, a[np.arange(P), dj], angle)
-                width_a /= 4.0
+                width_a //= _REFINE
             width_e /= 4.0
     return np.maximum(best, offset)  # lam = 0 gives offset itself
 

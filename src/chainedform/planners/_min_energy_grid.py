@@ -93,7 +93,10 @@ def _chunk_rows(
         [c[:, :, :-1], np.roll(c, -1, 1)[:, :, :-1], c[:, :, 1:], np.roll(c, -1, 1)[:, :, 1:]]
     )
     change = ((corners.min(0) < 0.0) & (corners.max(0) > 0.0)).all(-1)
-    cand = change & np.isfinite(corners).all(axis=(0, 4)) & usable[None]
+    fin = np.isfinite(c).all(axis=-1)  # (P, A, L): the four corners of a cell must be finite
+    fin_next = np.roll(fin, -1, 1)
+    finite = fin[:, :, :-1] & fin_next[:, :, :-1] & fin[:, :, 1:] & fin_next[:, :, 1:]
+    cand = change & finite & usable[None]
     p, a, l_ = np.nonzero(cand)
     size = np.abs(corners[:, p, a, l_]).max(-1)  # (4, R)
     best = size.argmin(0)

@@ -30,8 +30,8 @@ from .._validation import FloatArray
 from ._kkt_starts import (
     _boundary_at,
     _boundary_grid,
-    _dual_grid,
     _support_direction,
+    dual_crossings,
     multiplier_starts,
 )
 from ._legendre import EndConditionMaps
@@ -113,14 +113,7 @@ def _dual_directions(maps: EndConditionMaps, kappa: FloatArray) -> tuple[np.ndar
     if k == 1:
         return np.arange(N), np.where(kappa[:, :1] >= 0.0, 1.0, -1.0)
     if k == 2:
-        angles, q, q_next = _dual_grid(maps)
-        across = np.stack([kappa[:, 1], -kappa[:, 0]], axis=1)
-        cross, cross_next = across @ q.T, across @ q_next.T
-        hit = (np.sign(cross) != np.sign(cross_next)) & (kappa @ q.T < 0) & (kappa @ q_next.T < 0)
-        pid, gi = np.nonzero(hit)
-        f_lo, f_hi = cross[pid, gi], cross_next[pid, gi]
-        frac = np.divide(f_lo, f_lo - f_hi, out=np.full(f_lo.shape, 0.5), where=f_lo != f_hi)
-        t = angles[gi] + np.clip(frac, 0.0, 1.0) * (2.0 * np.pi / angles.size)
+        pid, _, t = dual_crossings(maps, kappa)
         return pid, np.stack([np.cos(t), np.sin(t)], axis=1)
     dirs = np.concatenate([_support_direction(maps, kappa[i]) for i in range(N)])
     return np.arange(N), dirs
