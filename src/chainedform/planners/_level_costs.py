@@ -104,11 +104,10 @@ def magnitude_cost(mags: Any, w1: float, w2: float, order: int) -> Any:
     axis; the result has their kind.
     """
     e = 1.0 / order
-    if isinstance(mags, np.ndarray):  # stacked (5, ...): one power for all five
-        a0, a1, a2, a3, a4 = mags**e
-    else:
+    if type(mags) is tuple:  # five numbers (the scalar searches: the common call)
         m0, m1, m2, m3, m4 = mags
-        a0, a1, a2, a3, a4 = m0**e, m1**e, m2**e, m3**e, m4**e
+        return w2 * (m0**e + m2**e + m4**e) + w1 * (m1**e + m3**e)
+    a0, a1, a2, a3, a4 = mags**e  # stacked (5, ...): one power for all five
     return w2 * (a0 + a2 + a4) + w1 * (a1 + a3)
 
 
@@ -139,7 +138,7 @@ def admissible_cost(disp: Slots, w1: float, w2: float, order: int) -> float:
     """``J`` of five displacements, ``inf`` when one exceeds ``MAX_DISPLACEMENT``."""
     d0, d1, d2, d3, d4 = disp
     mags = (abs(d0), abs(d1), abs(d2), abs(d3), abs(d4))
-    if max(mags) <= MAX_DISPLACEMENT:
+    if max(mags) <= MAX_DISPLACEMENT:  # NaN fails too
         return float(magnitude_cost(mags, w1, w2, order))
     return math.inf
 
@@ -180,15 +179,12 @@ def grid_costs(
 ) -> FloatArray:
     """``J`` on arrays of levels (``inf`` at the pole ``s1 == s2`` and where inadmissible)."""
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        # one stacked array (filled in place: no stacking copy): one power and one
-        # admissibility test for all five slots
-        mags = np.empty((5, *np.shape(s1)))
-        slots = slot_displacements(s1, s2, x2, g2, d1_total, d3_total)
-        for row, slot in zip(mags, slots, strict=True):
-            np.abs(slot, out=row)
+        # one stacked array: one power and one admissibility test for all five slots
+        mags = np.array(slot_displacements(s1, s2, x2, g2, d1_total, d3_total))
+        np.abs(mags, out=mags)
         values = magnitude_cost(mags, w1, w2, order)
-        # NaN or inf u1 displacements (the pole) fail the comparison too
-        ok = (mags.max(axis=0) <= MAX_DISPLACEMENT) & (s1 != s2)
+        # the pole s1 == s2 divides by zero: its inf or NaN u1 slots fail the comparison
+        ok = mags.max(axis=0) <= MAX_DISPLACEMENT
     return np.where(ok, values, np.inf)
 
 

@@ -104,8 +104,10 @@ def best_levels(
     # candidates in order (the first of equal costs wins)
     best_value = math.inf
     best_pt: tuple[float, float] | None = None
+    known = None  # the three-phase point's cost, a candidate of the line search too
+    bounded = bound is not None
     for s1, s2 in points:
-        if abs(s1) > b or abs(s2) > b:
+        if bounded and (abs(s1) > b or abs(s2) > b):
             continue
         if s1 == s2:
             if not ((d1_total != 0.0 and s1 == single) or (d1_total == 0.0 and d3_total == 0.0)):
@@ -115,6 +117,8 @@ def best_levels(
             value = choice_of(s1, s2, x2, g2, d1_total, d3_total, w1, w2, order).cost
         else:
             value = point_cost(s1, s2, x2, g2, d1_total, d3_total, w1, w2, order)
+            if known is None and s1 == x2 and s2 == g2:
+                known = (s1, s2, value)
         if best_pt is None or value < best_value:
             best_value, best_pt = value, (s1, s2)
     # Lower bound on a line with one level fixed at a: the u2 phases travel at least
@@ -129,7 +133,7 @@ def best_levels(
     ]
     if lines:
         found = minimise_on_lines(
-            lines, x2, g2, d1_total, d3_total, w1, w2, b, best_value, single, order
+            lines, x2, g2, d1_total, d3_total, w1, w2, b, best_value, single, order, known
         )
         if found is not None:
             value = point_cost(found[0], found[1], x2, g2, d1_total, d3_total, w1, w2, order)

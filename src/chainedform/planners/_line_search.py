@@ -15,6 +15,7 @@ import numpy as np
 
 from ._level_costs import grid_costs, point_cost
 from ._switching_brent import brent_minimise
+from ._switching_line_bounds import LineBounds
 
 __all__ = ["minimise_on_lines"]
 
@@ -66,6 +67,7 @@ def minimise_on_lines(
     best_value: float,
     single: float | None,
     order: int = 2,
+    known: tuple[float, float, float] | None = None,
 ) -> tuple[float, float] | None:
     """The best levels ``(s1, s2)`` found on the lines (``None`` if nothing finite).
 
@@ -83,26 +85,35 @@ def minimise_on_lines(
         The single level ``D3 / D1`` (a cusp of every line).
     order : int
         Order ``k`` of the chain (the cost exponent is ``1 / k``).
+    known : (float, float, float), optional
+        Levels ``(s1, s2)`` and their cost, already evaluated by the caller.
     """
     lines = [(w, a) for w, a in lines if abs(a) <= b]
     if not lines:
         return None
-    which = [w for w, _ in lines]
-    fixed_list = [a for _, a in lines]
     # The cusps of every line (where one phase vanishes) and the bound are candidates as
-    # they stand; evaluating them first narrows the search interval.
-    kinks = [x2, g2, x2 if single is None else single, -b, b]
-    kinks = [yk for yk in kinks if math.isfinite(yk) and abs(yk) <= b]
+    # they stand; evaluating them first narrows the search interval (a repeated candidate
+    # cannot win again: the first of equal costs wins).
+    kinks = [x2, g2, x2 if single is None else single]
+    if math.isfinite(b):
+        kinks += [-b, b]
+    kinks = [yk for yk in dict.fromkeys(kinks) if abs(yk) <= b and math.isfinite(yk)]
     best: tuple[float, float, float] | None = None
     line_costs = []
+    finite_kinks: list[set[float]] = []  # per line: the kinks of finite cost
     for wk, fx in lines:
         f = _line_cost_function(wk, fx, x2, g2, d1_total, d3_total, w1, w2, order)
         line_costs.append(f)
+        finite = set()
         for yk in kinks:
             if yk != fx:
-                vk = f(yk)
+                pair = (fx, yk) if wk == 0 else (yk, fx)
+                vk = known[2] if known is not None and pair == known[:2] else f(yk)
+                if vk < math.inf:
+                    finite.add(yk)
                 if best is None or vk < best[0]:
-                    best = (vk, fx, yk) if wk == 0 else (vk, yk, fx)
+                    best = (vk, *pair)
+        finite_kinks.append(finite)
     if best is not None:
         best_value = min(best_value, best[0])
     # Search interval: J >= w2 abs(s1 - s2)**(1/k), so abs(y - fixed) <= (J_best / w2)**k.
@@ -111,72 +122,67 @@ def minimise_on_lines(
         radius = (best_value / w2) ** order * (1.0 + 1e-9)
     else:
         radius = 16.0 * size**2
-    fixed = np.array(fixed_list, dtype=np.float64)
-    y = fixed[:, None] + radius * UNIT_GRID
+    y = np.array([fx for _, fx in lines], dtype=np.float64)[:, None] + radius * UNIT_GRID
     if math.isfinite(b):
         y = np.clip(y, -b, b)
-    on_s1 = np.array(which)[:, None] == 0
-    values = grid_costs(
-        np.where(on_s1, fixed[:, None], y),
-        np.where(on_s1, y, fixed[:, None]),
-        x2,
-        g2,
-        d1_total,
-        d3_total,
-        w1,
-        w2,
-        order,
-    )
+    s1, s2 = y.copy(), y.copy()  # the free level is y, the fixed one fills its row
+    for r, (wk, fx) in enumerate(lines):
+        (s1 if wk == 0 else s2)[r] = fx
+    values = grid_costs(s1, s2, x2, g2, d1_total, d3_total, w1, w2, order)
     # brackets around the best local minima of the grid of every line (the first point of a
     # plateau only: clipping to the bound repeats levels)
-    n_pts = values.shape[1]
     is_min = values < np.inf
     is_min[:, 1:] &= values[:, 1:] < values[:, :-1]
     is_min[:, :-1] &= values[:, :-1] <= values[:, 1:]
     flat = np.flatnonzero(is_min)
+    if not flat.size:
+        return None if best is None or not math.isfinite(best[0]) else (best[1], best[2])
     grid_values = values.ravel()[flat]
-    ranked = np.argsort(grid_values, kind="stable")
+    ranked = np.argsort(grid_values, kind="stable").tolist()
+    flat_list, gv = flat.tolist(), grid_values.tolist()
     y_rows = y.tolist()
-    if flat.size:
-        flat_list, gv = flat.tolist(), grid_values.tolist()
-        limit = REFINE_FACTOR * gv[int(ranked[0])]
-        per_line = [0] * len(lines)
-        for rank in ranked.tolist():
-            v_rc = gv[rank]
-            r, col = divmod(flat_list[rank], n_pts)
-            if not v_rc <= limit:
-                break  # ranked: the rest is worse
-            if per_line[r] == KEEP_PER_LINE:
-                continue  # the best minima of every line, not only of the best line
-            per_line[r] += 1
-            fx, wk = fixed_list[r], which[r]
-            y_row = y_rows[r]
-            y_c = y_row[col]
-            # The neighbouring *distinct* grid levels: clipping to the bound repeats levels,
-            # and a minimum beside the bound lies between the last free level and the bound.
-            i_lo, i_hi = col, col
-            while i_lo > 0 and y_row[i_lo] == y_c:
-                i_lo -= 1
-            while i_hi < n_pts - 1 and y_row[i_hi] == y_c:
-                i_hi += 1
-            lo, hi = min(y_row[i_lo], y_c), max(y_row[i_hi], y_c)
-            # The cusps of this line (with s1 fixed: g2 and the single level; with s2 fixed:
-            # x2 and the single level) split the bracket into smooth pieces.
-            inside = sorted(
-                yc for yc in (g2 if wk == 0 else x2, single) if yc is not None and lo < yc < hi
-            )
-            ends = [lo, *inside, hi]
-            for a, c in itertools.pairwise(ends):
-                if _bracket_floor(wk, fx, a, c, x2, g2, d1_total, d3_total, w1, w2, order) > (
-                    best_value * (1.0 + 1e-12)
-                ):
-                    continue  # nothing in this piece can beat the best point found so far
-                found = _refine_piece(
-                    line_costs[r], a, c, a in inside, c in inside, y_c, v_rc, best_value
-                )
-                if found is not None and found[1] < best_value:
-                    best_value = found[1]
-                    best = (found[1], fx, found[0]) if wk == 0 else (found[1], found[0], fx)
+    n_pts = len(y_rows[0])
+    limit = REFINE_FACTOR * gv[ranked[0]]
+    per_line = [0] * len(lines)
+    bounds: list[LineBounds | None] = [None] * len(lines)
+    for rank in ranked:
+        v_rc = gv[rank]
+        if not v_rc <= limit:
+            break  # ranked: the rest is worse
+        r, col = divmod(flat_list[rank], n_pts)
+        if per_line[r] == KEEP_PER_LINE:
+            continue  # the best minima of every line, not only of the best line
+        per_line[r] += 1
+        wk, fx = lines[r]
+        y_row = y_rows[r]
+        y_c = y_row[col]
+        # The neighbouring *distinct* grid levels: clipping to the bound repeats levels,
+        # and a minimum beside the bound lies between the last free level and the bound.
+        i_lo, i_hi = col, col
+        while i_lo > 0 and y_row[i_lo] == y_c:
+            i_lo -= 1
+        while i_hi < n_pts - 1 and y_row[i_hi] == y_c:
+            i_hi += 1
+        lo, hi = min(y_row[i_lo], y_c), max(y_row[i_hi], y_c)
+        # The cusps of this line (with s1 fixed: g2 and the single level; with s2 fixed:
+        # x2 and the single level) split the bracket into smooth pieces.
+        inside = sorted(
+            yc for yc in (g2 if wk == 0 else x2, single) if yc is not None and lo < yc < hi
+        )
+        line = bounds[r]
+        if line is None:
+            line = bounds[r] = LineBounds(wk, fx, x2, g2, d1_total, d3_total, w1, w2, order)
+        for a, c in itertools.pairwise([lo, *inside, hi]) if inside else ((lo, hi),):
+            if line.floor(a, c) > best_value * (1.0 + 1e-12):
+                continue  # nothing in this piece can beat the best point found so far
+            cusp_a, cusp_c = a in inside, c in inside
+            if cusp_a != cusp_c and (a if cusp_a else c) in finite_kinks[r]:
+                if line.rises_from_cusp(a, c, cusp_a):
+                    continue  # J >= J(cusp) >= best_value on the piece
+            found = _refine_piece(line_costs[r], a, c, cusp_a, cusp_c, y_c, v_rc, best_value)
+            if found is not None and found[1] < best_value:
+                best_value = found[1]
+                best = (found[1], fx, found[0]) if wk == 0 else (found[1], found[0], fx)
     if best is None or not math.isfinite(best[0]):
         return None
     return best[1], best[2]
@@ -198,19 +204,33 @@ def _refine_piece(
     hide next to it at any scale: points geometrically closer to each cusp end are
     sampled, then Brent's method refines the best point if it beats ``best_value``.
     """
-    ys = [y_c] if a <= y_c <= c else []
-    vs = [v_c] if ys else []
-    for q in CUSP_FRACTIONS if cusp_a or cusp_c else ():
-        for y in ([a + (c - a) * q] if cusp_a else []) + ([c - (c - a) * q] if cusp_c else []):
-            ys.append(y)
-            vs.append(f(y))
-    if not ys:
-        y0 = 0.5 * (a + c)
-        ys, vs = [y0], [f(y0)]
-    i_best = min(range(len(ys)), key=vs.__getitem__)
-    y0, v0 = ys[i_best], vs[i_best]
-    if (cusp_a or cusp_c) and not v0 < best_value:
+    inside = a <= y_c <= c
+    if not (cusp_a or cusp_c):
+        if inside:
+            y0, v0 = y_c, v_c
+        else:
+            y0 = 0.5 * (a + c)
+            v0 = f(y0)
+        return brent_minimise(f, a, c, y0, v0) if a < c else (y0, v0)
+    span = c - a
+    if cusp_a and cusp_c:
+        ys = []
+        for q in CUSP_FRACTIONS:
+            ys.append(a + span * q)
+            ys.append(c - span * q)
+    elif cusp_a:
+        ys = [a + span * q for q in CUSP_FRACTIONS]
+    else:
+        ys = [c - span * q for q in CUSP_FRACTIONS]
+    if inside:
+        ys.insert(0, y_c)
+        vs = [v_c, *map(f, ys[1:])]
+    else:
+        vs = list(map(f, ys))
+    v0 = min(vs)
+    if not v0 < best_value:
         return None  # the cusp ends (candidates already) are the best here
+    y0 = ys[vs.index(v0)]  # the first of equal values
     # bracket: the sampled neighbours of the best point
     left = max([a, *(y for y in ys if y < y0)])
     right = min([c, *(y for y in ys if y > y0)])
@@ -232,33 +252,6 @@ def _bracket_floor(
     w2: float,
     order: int = 2,
 ) -> float:
-    """A lower bound of ``J`` on ``[lo, hi]`` of a line (``-inf`` if the pole is inside).
-
-    Each of the five terms is bounded separately: ``abs(y - k)`` is least at the end nearer
-    ``k`` (0 if ``k`` is inside), and the ``u1`` displacements are Moebius functions of
-    ``y`` with the pole ``fx``, so their magnitudes are monotone between the pole and their
-    zero (``y = D3 / D1``, where ``d1`` or ``d2`` vanishes).
-    """
-    if lo <= fx <= hi:
-        return -math.inf
-    e = 1.0 / order
-    near = min(abs(lo - fx), abs(hi - fx))
-    far = max(abs(lo - fx), abs(hi - fx))
-    k = d3_total - fx * d1_total
-    # the u1 displacement that vanishes at the single level y = D3 / D1 ...
-    if (d1_total != 0.0 and lo <= d3_total / d1_total <= hi) or (
-        d1_total == 0.0 and d3_total == 0.0
-    ):
-        vanishing = 0.0
-    elif wk == 0:  # d1 = (D3 - y D1) / (fx - y)
-        vanishing = min(
-            abs((d3_total - lo * d1_total) / (fx - lo)), abs((d3_total - hi * d1_total) / (fx - hi))
-        )
-    else:  # d2 = D1 - K / (y - fx)
-        vanishing = min(abs(d1_total - k / (lo - fx)), abs(d1_total - k / (hi - fx)))
-    # ... and the other one, K / (y - fx) up to sign: least at the end farther from the pole
-    other = abs(k) / far
-    free = x2 if wk == 1 else g2  # the u2 phase from x2 to s1 or from s2 to g2
-    gap = 0.0 if lo <= free <= hi else min(abs(lo - free), abs(hi - free))
-    const = abs(fx - x2) if wk == 0 else abs(g2 - fx)
-    return w2 * (const**e + near**e + gap**e) + w1 * (vanishing**e + other**e)
+    """A lower bound of ``J`` on ``[lo, hi]`` of a line (``-inf`` if the pole is inside):
+    :meth:`._switching_line_bounds.LineBounds.floor`."""
+    return LineBounds(wk, fx, x2, g2, d1_total, d3_total, w1, w2, order).floor(lo, hi)
