@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _quasipoly as qp
+from ._real_rows import RealRows, real_rows
 from ._validation import FloatArray
 from .model import ChainedForm
 
@@ -152,13 +153,43 @@ def pieces_flow(
     tau = np.asarray(tau, dtype=np.float64)
     flat = tau.reshape(-1)
     out = np.empty((flat.size, model.n_states))
-    for idx, piece, mask, x in _located(pieces, flat):
+    compiled = _compiled(pieces, model, z)
+    if len(compiled) == 1:  # one piece: every time is on it, no masks
+        compiled[0].values((flat - pieces[0].offset) / pieces[0].duration, out=out)
+    else:
+        for idx, _, mask, x in _located(pieces, flat):
+            if x is not None:
+                out[mask] = compiled[idx].values(x)
+    return out.reshape(*tau.shape, model.n_states)
+
+
+#: Compiled state rows of recently evaluated (pieces, model, start state): a plan evaluated
+#: again and again (dense sampling, an integrator's right-hand side) compiles each piece once.
+_COMPILED: dict[tuple[int, ChainedForm, bytes], tuple[Sequence[InputPiece], tuple[RealRows, ...]]]
+_COMPILED = {}
+_COMPILED_MAX = 256
+
+
+def _compiled(
+    pieces: Sequence[InputPiece], model: ChainedForm, z0: FloatArray
+) -> tuple[RealRows, ...]:
+    """Each piece's states as compiled rows, from ``z0`` chained through the pieces."""
+    key = (id(pieces), model, z0.tobytes())
+    hit = _COMPILED.get(key)
+    if hit is not None and hit[0] is pieces:  # the held reference keeps the id unique
+        return hit[1]
+    z = z0
+    rows = []
+    for idx, piece in enumerate(pieces):
         coeffs = chain_coefficients(model, z, piece.u1, piece.u2, piece.duration, piece.w)
-        if x is not None:
-            out[mask] = qp.evaluate_rows(coeffs, piece.w, x).T
+        rows.append(real_rows(coeffs, piece.w))
         if idx < len(pieces) - 1:
             z = qp.at_one(coeffs, piece.w)
-    return out.reshape(*tau.shape, model.n_states)
+    out = tuple(rows)
+    if len(_COMPILED) >= _COMPILED_MAX:
+        _COMPILED.clear()
+    _COMPILED[key] = (pieces, out)
+    return out
 
 
 def _located(

@@ -22,6 +22,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ._real_rows import real_rows
+
 __all__ = [
     "abs_max",
     "at_one",
@@ -33,7 +35,6 @@ __all__ = [
     "pad_to",
     "reparametrise",
     "scale",
-    "trimmed",
 ]
 
 Coeffs = NDArray[Any]
@@ -133,80 +134,28 @@ def derivative(c: Coeffs, w: float) -> Coeffs:
     return out
 
 
-def _horner(c: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray[np.float64]:
-    """``sum_m c[..., m, :] x**m`` by Horner: ``c`` (..., M, J), ``x`` (..., S) -> (..., J, S).
-
-    Points last: the long axis is contiguous in every temporary.
-    """
-    xs = x[..., None, :]
-    out = np.broadcast_to(
-        c[..., -1, :, None],
-        (*np.broadcast_shapes(c.shape[:-2], x.shape[:-1]), c.shape[-1], x.shape[-1]),
-    )
-    for k in range(c.shape[-2] - 2, -1, -1):
-        out = out * xs + c[..., k, :, None]
-    return np.asarray(out, dtype=np.float64)
-
-
-def _trig(w: float, x: NDArray[np.float64], half: int) -> tuple[NDArray, NDArray]:
-    """``sin(j w x)`` and ``cos(j w x) - 1``, ``j = 0..half``: shape ``(..., half + 1, S)``."""
-    theta = (w * np.arange(half + 1))[:, None] * x[..., None, :]
-    s_half = np.sin(0.5 * theta)
-    return np.sin(theta), -2.0 * s_half * s_half  # cos(t) - 1, accurate near t = 0
-
-
-def evaluate(
-    c: Coeffs, w: float, x: ArrayLike, trig: tuple[NDArray, NDArray] | None = None
-) -> NDArray[np.float64]:
-    """Values at points ``x`` of shape ``(..., S)`` (broadcast with ``c``'s batch): ``(..., S)``.
-
-    ``trig`` may pass precomputed ``_trig(w, x, J')`` with ``J' >= J`` (shared between rows).
-    """
+def evaluate(c: Coeffs, w: float, x: ArrayLike) -> NDArray[np.float64]:
+    """Values at points ``x`` of shape ``(..., S)`` (broadcast with ``c``'s batch): ``(..., S)``."""
     x = np.asarray(x, dtype=np.float64)
     m, f = c.shape[-2:]
-    if f == 1:
-        return _horner(np.ascontiguousarray(c.real), x)[..., 0, :]
-    half = (f - 1) // 2
-    # Real form: sum_j A[m, j] cos(j w x) + B[m, j] sin(j w x), j = 0..J (conjugate pairs
-    # combined), so that no complex arithmetic runs over the points.
-    pos, neg = c[..., half:], c[..., half::-1]
-    cos_coef = np.asarray((pos + neg).real, dtype=np.float64)
-    cos_coef[..., 0] *= 0.5
-    sin_coef = np.asarray((neg - pos).imag, dtype=np.float64)
-    sin_t, cm1 = _trig(w, x, half) if trig is None else (t[..., : half + 1, :] for t in trig)
-    # f(x) = f(0) + sum_j A0_j (cos - 1) + B0_j sin + sum_{m>=1} x**m (A_m cos + B_m sin): the
-    # change from f(0) is accurate relative to its own size near x = 0 (a flat start stays
-    # flat, extrema stay in place).
-    a0 = cos_coef[..., 0, :, None]
-    b0 = sin_coef[..., 0, :, None]
-    value = a0.sum(axis=-2) + (a0 * cm1 + b0 * sin_t).sum(axis=-2)
-    if m > 1:
-        xs = x[..., None, :]
-        ra = _horner(cos_coef[..., 1:, :], x) * xs
-        rb = _horner(sin_coef[..., 1:, :], x) * xs
-        value = value + (ra * (1.0 + cm1) + rb * sin_t).sum(axis=-2)
-    return np.asarray(value, dtype=np.float64)
-
-
-def trimmed(c: Coeffs) -> Coeffs:
-    """``c`` (shape ``(M, F)``) without its zero highest powers and zero outer frequencies."""
-    nz = np.nonzero(c)
-    if nz[0].size == 0:
-        return c[:1, (c.shape[-1] - 1) // 2 :][:, :1]
-    half = (c.shape[-1] - 1) // 2
-    reach = int(np.max(np.abs(nz[1] - half)))
-    return c[: int(nz[0].max()) + 1, half - reach : half + reach + 1]
+    lead = c.shape[:-2] if x.ndim == 1 else np.broadcast_shapes(c.shape[:-2], x.shape[:-1])
+    if lead == c.shape[:-2]:
+        rows = c.reshape(-1, m, f)
+    else:
+        rows = np.broadcast_to(c, (*lead, m, f)).reshape(-1, m, f)
+    if x.size == x.shape[-1]:  # points shared by every batch entry: one compiled set of rows
+        return real_rows(rows, w).rows(x.reshape(-1)).reshape(*lead, x.shape[-1])
+    points = np.broadcast_to(x, (*lead, x.shape[-1])).reshape(-1, x.shape[-1])
+    out = np.empty(points.shape)
+    for r in range(rows.shape[0]):
+        out[r] = real_rows(rows[r : r + 1], w).rows(points[r])[0]
+    return out.reshape(*lead, x.shape[-1])
 
 
 def evaluate_rows(c: Coeffs, w: float, x: ArrayLike) -> NDArray[np.float64]:
     """Values of each of ``R`` quasi-polynomials ``c`` (shape ``(R, M, F)``) at points ``x``
-    (shape ``(S,)``): ``(R, S)``. Each row is evaluated with only its non-zero terms."""
-    x = np.asarray(x, dtype=np.float64)
-    out = np.empty((c.shape[0], x.shape[-1]))
-    trig = _trig(w, x, (c.shape[-1] - 1) // 2) if c.shape[-1] > 1 else None
-    for r in range(c.shape[0]):
-        out[r] = evaluate(trimmed(c[r]), w, x, trig)
-    return out
+    (shape ``(S,)``): ``(R, S)``."""
+    return real_rows(c, w).rows(x)
 
 
 def at_one(c: Coeffs, w: float) -> NDArray[np.float64]:

@@ -25,6 +25,7 @@ from numpy.typing import ArrayLike
 
 from ._equality import fields_equal
 from ._validation import FloatArray, as_float_array
+from ._windows import step_windows
 from .model import SECOND_ORDER, ChainedForm
 from .plans import TIME_RTOL, Plan
 from .profiles import Profile
@@ -227,10 +228,10 @@ class BatchPlan:
         return out
 
     def _local_times(self, t: ArrayLike) -> FloatArray:
+        """Times as ``(N, M)``, clipped to the batch's span; a shared grid ``(M,)`` stays
+        one row broadcast to every problem (stride 0)."""
         t = as_float_array(t, "t")
-        if t.ndim == 1:
-            t = np.broadcast_to(t, (len(self), t.shape[0]))
-        if t.ndim != 2 or t.shape[0] != len(self):
+        if t.ndim not in (1, 2) or (t.ndim == 2 and t.shape[0] != len(self)):
             raise ValueError(f"t must have shape (M,) or ({len(self)}, M), got {t.shape}")
         longest = float(self.duration.max()) if len(self) else 0.0
         slack = TIME_RTOL * max(1.0, longest)
@@ -239,42 +240,60 @@ class BatchPlan:
                 f"times must lie in [0, {longest!r}] (the longest plan of the batch), got values "
                 f"in [{t.min()!r}, {t.max()!r}]"
             )
-        return np.clip(t, 0.0, longest)
+        t = np.clip(t, 0.0, longest)
+        return np.broadcast_to(t, (len(self), t.shape[0])) if t.ndim == 1 else t
 
     def states(self, t: ArrayLike) -> FloatArray:
         """Exact states at times ``t`` (shape ``(M,)`` or ``(N, M)``): ``(N, M, n_states)``."""
         t = self._local_times(t)
+        out = np.empty((*t.shape, self.model.n_states))
+        if out.size == 0:
+            return out
+        order = None
+        grid = t[0] if t.strides[0] == 0 else t  # one grid shared by every problem
+        if not bool(np.all(grid[..., 1:] >= grid[..., :-1])):
+            order = np.argsort(t, axis=1, kind="stable")
+            t = np.take_along_axis(t, order, axis=1)
         bp = self.breakpoints
         z_b = self.boundary_states
         dur = self.step_durations
-        # Step of each (problem, time): the last step starting at or before t.
-        step = np.zeros(t.shape, dtype=np.intp)
-        for k in range(1, self.n_steps):
-            step += t >= bp[:, k : k + 1]
-        out = np.empty((*t.shape, self.model.n_states))
-        for k in range(self.n_steps):
-            mask = step == k
-            if not np.any(mask):
-                continue
-            rows = np.nonzero(mask)[0]
-            tau = np.minimum(t[mask] - bp[rows, k], dur[rows, k])
-            out[mask] = single_input_flow(
+        for win in step_windows(t, bp):
+            k = win.step
+            rows: Any = win.problems
+            if win.aligned:
+                cols: Any = slice(int(win.columns[0, 0]), int(win.columns[0, -1]) + 1)
+                if rows[-1] - rows[0] + 1 == rows.size:  # consecutive problems: a view
+                    rows = slice(int(rows[0]), int(rows[-1]) + 1)
+                times = t[rows, cols]
+            else:
+                times = t[rows[:, None], win.columns]
+            tau = np.minimum(times - bp[rows, k : k + 1], dur[rows, k : k + 1])
+            values = single_input_flow(
                 self.moving[k],
                 self.displacements[rows, k],
                 dur[rows, k],
                 self.profiles[k],
                 z_b[rows, k],
-                tau[:, None],
+                tau,
                 model=self.model,
-            )[:, 0]
+            )
+            if win.aligned:
+                out[rows, cols] = values
+            else:  # the padding lands on later steps' times, which their windows overwrite
+                out[rows[:, None], win.columns] = values
         # After its own end a problem drifts with zero input (at rest it stays put).
-        after = np.maximum(t - bp[:, -1:], 0.0)[..., None]
-        n, order = self.model.length, self.model.order
-        for d in range(order - 1):
-            gain = np.ones_like(after)
-            for e in range(d + 1, order):
-                gain = gain * after / (e - d)
-                out[..., d * n : (d + 1) * n] += out[..., e * n : (e + 1) * n] * gain
+        if np.any(t[:, -1] > bp[:, -1]):  # (rows sorted: the last time is the latest)
+            after = np.maximum(t - bp[:, -1:], 0.0)[..., None]
+            n, k_order = self.model.length, self.model.order
+            for d in range(k_order - 1):
+                gain = np.ones_like(after)
+                for e in range(d + 1, k_order):
+                    gain = gain * after / (e - d)
+                    out[..., d * n : (d + 1) * n] += out[..., e * n : (e + 1) * n] * gain
+        if order is not None:
+            unsorted = np.empty_like(out)
+            np.put_along_axis(unsorted, order[..., None], out, axis=1)
+            out = unsorted
         return out
 
     def inputs(self, t: ArrayLike) -> FloatArray:

@@ -250,14 +250,17 @@ class Plan:
     # ---------------------------------------------------------------- evaluation
     def _checked_times(self, t: ArrayLike) -> FloatArray:
         t = as_float_array(t, "t")
+        if not t.size:
+            return t
         lo, hi = self.t0, self.t_end
         slack = TIME_RTOL * max(1.0, abs(lo), abs(hi))
-        if t.size and (t.min() < lo - slack or t.max() > hi + slack):
+        first, last = t.min(), t.max()
+        if first < lo - slack or last > hi + slack:
             raise ValueError(
                 f"times must lie in the plan's interval [{lo!r}, {hi!r}], got values in "
-                f"[{t.min()!r}, {t.max()!r}]"
+                f"[{first!r}, {last!r}]"
             )
-        return np.clip(t, lo, hi)
+        return t if lo <= first and last <= hi else np.clip(t, lo, hi)
 
     def _pieces(self, t: FloatArray) -> Iterator[tuple[int, Segment, Any]]:
         """``(k, segment, where)`` for the times of ``t`` in each segment (right-continuous).
