@@ -24,8 +24,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import cast
 
 import numpy as np
+import numpy.typing as npt
 from numpy.typing import ArrayLike
 
 from .._validation import FloatArray
@@ -61,7 +63,7 @@ class ChainValues:
 
 
 @lru_cache(maxsize=64)
-def _gather_index(rows: int, width: int, pad: int) -> FloatArray:
+def _gather_index(rows: int, width: int, pad: int) -> npt.NDArray[np.intp]:
     """``idx[i, j] = i - j`` where ``0 <= i - j < pad``, else ``pad`` (a zero entry)."""
     i = np.arange(rows)[:, None] - np.arange(width)[None, :]
     out = np.where((i >= 0) & (i < pad), i, pad)
@@ -128,7 +130,12 @@ class _Jet:
             g = band_a @ self.g + _banded(self.v, K) @ a_grad
             if self.h is not None:
                 R, D, N = self.g.shape
-                h = (band_a @ self.h.reshape(R, D, N * N)).reshape(R, -1, N, N)
+                # The product as K shifted multiply-adds: one batched GEMM of this size
+                # (about 1e6 flops per point) goes to multithreaded BLAS, whose threads cost
+                # ~100 times the arithmetic on a loaded machine.
+                h = np.zeros((R, D + K - 1, N, N))
+                for s in range(K):
+                    h[:, s : s + D] += a[:, s, None, None, None] * self.h
                 cross = np.swapaxes(_banded(self.g, K), 2, 3) @ a_grad[:, None]
                 h += cross + np.swapaxes(cross, 2, 3)
         return _Jet(v, g, h)
@@ -285,9 +292,11 @@ class ChainProblem:
         )
         J = H = None
         if want_g:
-            J = np.concatenate([st.g * undo[:, None] for st in states], axis=1)  # type: ignore[operator]
+            J = np.concatenate([cast(FloatArray, st.g) * undo[:, None] for st in states], axis=1)
         if want_h:
-            H = np.concatenate([st.h * undo[:, None, None] for st in states], axis=1)  # type: ignore[operator]
+            H = np.concatenate(
+                [cast(FloatArray, st.h) * undo[:, None, None] for st in states], axis=1
+            )
         return ChainValues(c, J, H)
 
 
