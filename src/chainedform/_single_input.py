@@ -16,6 +16,10 @@ the chained form:
 So the state at ``s`` is ``sum_j F_ij(D, T) L_ij(s) z0_j + F_i(D, T) c_i(s)``, with
 the template's quasi-polynomials ``L_ij``, ``c_i`` and factors that are monomials
 in ``D`` and ``T`` (non-negative powers of ``D``: the chain only feeds forward).
+Each ``L_ij`` and ``c_i`` is a combination of a few basis functions ``s**m cos(j w s)``,
+``s**m sin(j w s)`` (see :mod:`chainedform._real_rows`), so the flow sums the pairs
+into per-problem coefficients of that basis once, and each point costs the basis and
+one small product.
 """
 
 from __future__ import annotations
@@ -28,6 +32,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _quasipoly as qp
 from ._flow import chain_coefficients
+from ._real_rows import fill_basis, real_rows
 from ._validation import FloatArray
 from .model import SECOND_ORDER, ChainedForm
 from .profiles import Profile
@@ -36,18 +41,31 @@ __all__ = ["single_input_end", "single_input_flow"]
 
 #: Points evaluated at once by :func:`single_input_flow` (bounds its temporaries).
 _POINTS_PER_CHUNK = 1 << 15
+#: Problems per matrix product of the per-problem coefficients (each product stays below
+#: the size at which a BLAS library would start threads).
+_PRODUCT_ROWS = 64
 
 
 class _TemplatePiece(NamedTuple):
+    """One piece of the profile on ``[s0, s1]``: its basis functions (see
+    :class:`~chainedform._real_rows.RealRows`) in ``x = (s - s0) / (s1 - s0)``, which are
+    columns ``first .. first + len(basis) - 1`` of the template's table."""
+
     s0: float
     s1: float
-    rows: NDArray[np.complex128] | FloatArray  # (R, M, F): the non-zero (input, output) pairs
     w: float
+    basis: tuple[tuple[int, int, int], ...]
+    first: int
 
 
 class _Template(NamedTuple):
     """The phase with ``D = T = 1``: ``pairs`` are ``(input j, output i)`` index arrays
-    (``j = n_states`` is the constant term), with their exponents of ``D`` and ``T``."""
+    (``j = n_states`` is the constant term), with their exponents of ``D`` and ``T``.
+
+    ``table[r, k, i]`` is the coefficient of basis function ``k`` (of all pieces, each
+    zero outside its piece) in pair ``r``, placed at the pair's output ``i``: the states
+    are ``sum_k basis_k(s) sum_r F_r(D, T) z_r table[r, k, :]``.
+    """
 
     pieces: tuple[_TemplatePiece, ...]
     inputs: NDArray[np.intp]
@@ -55,6 +73,7 @@ class _Template(NamedTuple):
     end: FloatArray  # (R,): each pair at s = 1
     d_power: NDArray[np.intp]
     t_power: NDArray[np.intp]
+    table: FloatArray  # (R, K, n_states)
 
 
 def _weights(model: ChainedForm) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
@@ -97,18 +116,24 @@ def _build_template(moving: int, profile: Profile, model: ChainedForm) -> _Templ
         d_power = (inputs == n_states).astype(np.intp)
     if np.any(d_power < 0):  # pragma: no cover - the chain feeds forward only
         raise AssertionError("a single-input phase coupled a state to a lower chain weight")
-    pieces = tuple(
-        _TemplatePiece(piece.s0, piece.s1, c[inputs, outputs], piece.w) for piece, c in per_piece
-    )
+    compiled = [real_rows(c[inputs, outputs], piece.w) for piece, c in per_piece]
+    firsts = np.cumsum([0, *(len(rows.basis) for rows in compiled)])
+    table = np.zeros((len(inputs), int(firsts[-1]), n_states))
+    pieces = []
+    for (piece, _), rows, first in zip(per_piece, compiled, firsts.tolist(), strict=False):
+        for k in range(len(rows.basis)):
+            table[np.arange(len(inputs)), first + k, outputs] = rows.coef[k]
+        pieces.append(_TemplatePiece(piece.s0, piece.s1, rows.w, rows.basis, first))
     last = per_piece[-1]
     end = qp.at_one(last[1][inputs, outputs], last[0].w)
     return _Template(
-        pieces,
+        tuple(pieces),
         inputs,
         outputs,
         end,
         d_power,
         level_in - level[outputs],
+        table,
     )
 
 
@@ -170,6 +195,7 @@ def single_input_flow(
     tau: ArrayLike,
     *,
     model: ChainedForm = SECOND_ORDER,
+    out: NDArray[np.float64] | None = None,
 ) -> FloatArray:
     """Exact flow of rest-to-rest phases of one input, vectorised over problems.
 
@@ -190,6 +216,8 @@ def single_input_flow(
         Local times in ``[0, T]``; the leading dimensions broadcast with ``z0``'s.
     model : ChainedForm
         The chained form (default: the paper's).
+    out : ndarray, shape (..., m, n_states), optional
+        Receives the states when given (any strides).
 
     Returns
     -------
@@ -198,37 +226,101 @@ def single_input_flow(
     z, d, t_len, t_safe = _prepare(moving, displacement, duration, z0)
     tau = np.asarray(tau, dtype=np.float64)
     tpl = _template(moving, profile, model)
+    n_states = model.n_states
     lead = np.broadcast_shapes(z.shape[:-1], d.shape, t_len.shape, tau.shape[:-1])
     m = tau.shape[-1]
+    if out is None:
+        out = np.empty((*lead, m, n_states))
+    elif out.shape != (*lead, m, n_states):
+        raise ValueError(f"out must have shape {(*lead, m, n_states)}, got {out.shape}")
+    if out.size == 0:
+        return out
+    # The states are sum_k basis_k(s) coef[g, k, :] with per-problem coefficients
+    # coef = sum_r F_r(D, T) z_r table[r]: the pairs are summed once per problem, and
+    # the work per point is the basis and one small product.
     weights = _pair_weights(
         tpl,
         np.broadcast_to(d, lead),
         np.broadcast_to(t_safe, lead),
-        np.broadcast_to(z, (*lead, model.n_states)),
+        np.broadcast_to(z, (*lead, n_states)),
     ).reshape(len(tpl.outputs), -1)
-    s = (np.broadcast_to(tau, (*lead, m)) / np.broadcast_to(t_safe, lead)[..., None]).reshape(-1, m)
-    n_points = s.size
-    flat_s = s.reshape(-1)
-    owner = np.repeat(np.arange(s.shape[0]), m) if m > 1 else None
-    weighted = np.empty((len(tpl.outputs), n_points))
+    coef = _problem_coefficients(weights, tpl.table)  # (G, K, n_states)
+    try:  # (G, m, n_states) rows of ``out`` itself when its strides allow
+        views = np.reshape(out, (-1, m, n_states), copy=False)
+        direct = True
+    except ValueError:
+        views, direct = np.empty((coef.shape[0], m, n_states)), False
+    t_flat = t_safe.reshape(-1)
+    if t_flat.size and t_flat.min() == t_flat.max() and _shared_rows(tau):
+        # Every problem at the same s (one grid, one duration): the basis once for all.
+        s_row = tau[(0,) * (tau.ndim - 1)] / t_flat[0]
+        basis = np.empty((tpl.table.shape[1], min(m, _POINTS_PER_CHUNK)))
+        for lo in range(0, m, _POINTS_PER_CHUNK):
+            s_c = s_row[lo : lo + _POINTS_PER_CHUNK]
+            b = basis[:, : s_c.size]
+            _fill_pieces(tpl, s_c, b)
+            np.matmul(b.T, coef, out=views[:, lo : lo + s_c.size])
+    else:
+        s = np.broadcast_to(tau, (*lead, m)) / np.broadcast_to(t_safe, lead)[..., None]
+        s = s.reshape(-1, m)
+        width = min(m, _POINTS_PER_CHUNK)
+        per_chunk = max(1, _POINTS_PER_CHUNK // width)
+        basis = np.empty((tpl.table.shape[1], min(s.shape[0], per_chunk) * width))
+        for g0 in range(0, s.shape[0], per_chunk):
+            for lo in range(0, m, width):
+                s_c = s[g0 : g0 + per_chunk, lo : lo + width]
+                b = basis[:, : s_c.size]
+                _fill_pieces(tpl, s_c.reshape(-1), b)
+                np.matmul(
+                    b.reshape(-1, *s_c.shape).transpose(1, 2, 0),
+                    coef[g0 : g0 + per_chunk],
+                    out=views[g0 : g0 + per_chunk, lo : lo + width],
+                )
+    if not direct:
+        out[...] = views.reshape(out.shape)
+    return out
+
+
+def _shared_rows(tau: FloatArray) -> bool:
+    """Whether every leading index of ``tau`` (``(..., m)``) holds the same row: the
+    leading dimensions have length 1 or are broadcast (stride 0)."""
+    return all(n == 1 or st == 0 for n, st in zip(tau.shape[:-1], tau.strides[:-1], strict=True))
+
+
+def _problem_coefficients(weights: FloatArray, table: FloatArray) -> FloatArray:
+    """``sum_r weights[r, g] table[r]``: shape ``(G, K, n_states)``."""
+    n_pairs, n_basis, n_states = table.shape
+    rows = np.ascontiguousarray(weights.T)  # (G, R)
+    flat = table.reshape(n_pairs, -1)
+    out = np.empty((rows.shape[0], n_basis * n_states))
+    full = rows.shape[0] - rows.shape[0] % _PRODUCT_ROWS
+    if full:
+        np.matmul(
+            rows[:full].reshape(-1, _PRODUCT_ROWS, n_pairs),
+            flat,
+            out=out[:full].reshape(-1, _PRODUCT_ROWS, flat.shape[1]),
+        )
+    if full < rows.shape[0]:
+        np.matmul(rows[full:], flat, out=out[full:])
+    return out.reshape(-1, n_basis, n_states)
+
+
+def _fill_pieces(tpl: _Template, s: FloatArray, out: FloatArray) -> None:
+    """The basis functions of every piece at ``s`` (shape ``(S,)``) into ``out``
+    (``(K, S)``), each piece's zero outside it (right-continuous: a time on a boundary
+    belongs to the later piece; times before the first piece or after the last go to it)."""
     last = len(tpl.pieces) - 1
-    for lo in range(0, n_points, _POINTS_PER_CHUNK):
-        sl = slice(lo, lo + _POINTS_PER_CHUNK)
-        s_c = flat_s[sl]
-        w_c = weights[:, sl] if owner is None else weights[:, owner[sl]]
-        if not last:  # one piece (the sinusoid): no masks
-            weighted[:, sl] = w_c * qp.evaluate_rows(tpl.pieces[0].rows, tpl.pieces[0].w, s_c)
+    for idx, piece in enumerate(tpl.pieces):
+        rows = out[piece.first : piece.first + len(piece.basis)]
+        if not last:  # one piece (the sinusoid): no masks, no shift
+            fill_basis(piece.w, piece.basis, s, rows)
             continue
-        for idx, piece in enumerate(tpl.pieces):
-            mask = (s_c >= piece.s0) if idx else np.ones(s_c.shape, dtype=bool)
-            if idx < last:
-                mask &= s_c < piece.s1
-            if not mask.any():
-                continue
-            x = (s_c[mask] - piece.s0) / (piece.s1 - piece.s0)
-            values = qp.evaluate_rows(piece.rows, piece.w, x)  # (R, points)
-            weighted[:, sl][:, mask] = w_c[:, mask] * values
-    return _combine(tpl, weighted, model.n_states).reshape(*lead, m, model.n_states)
+        x = (s - piece.s0) / (piece.s1 - piece.s0)
+        fill_basis(piece.w, piece.basis, x, rows)
+        inside = s >= piece.s0 if idx else np.ones(s.shape, dtype=bool)
+        if idx < last:
+            inside &= s < piece.s1
+        rows *= inside
 
 
 def single_input_end(

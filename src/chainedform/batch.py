@@ -257,26 +257,37 @@ class BatchPlan:
         bp = self.breakpoints
         z_b = self.boundary_states
         dur = self.step_durations
+        shared = t.strides[0] == 0
         for win in step_windows(t, bp):
             k = win.step
             rows: Any = win.problems
+            target = None
+            starts, lengths = bp[rows, k], dur[rows, k]
             if win.aligned:
                 cols: Any = slice(int(win.columns[0, 0]), int(win.columns[0, -1]) + 1)
                 if rows[-1] - rows[0] + 1 == rows.size:  # consecutive problems: a view
                     rows = slice(int(rows[0]), int(rows[-1]) + 1)
-                times = t[rows, cols]
+                    target = out[rows, cols]
+                same = shared and starts.min() == starts.max() and lengths.min() == lengths.max()
+                if same:  # one row of local times for every problem of the window
+                    tau = np.minimum(t[0, cols] - starts[0], lengths[0])
+                else:
+                    tau = np.minimum(t[rows, cols] - starts[:, None], lengths[:, None])
             else:
                 times = t[rows[:, None], win.columns]
-            tau = np.minimum(times - bp[rows, k : k + 1], dur[rows, k : k + 1])
+                tau = np.minimum(times - starts[:, None], lengths[:, None])
             values = single_input_flow(
                 self.moving[k],
                 self.displacements[rows, k],
-                dur[rows, k],
+                lengths,
                 self.profiles[k],
                 z_b[rows, k],
                 tau,
                 model=self.model,
+                out=target,
             )
+            if target is not None:
+                continue
             if win.aligned:
                 out[rows, cols] = values
             else:  # the padding lands on later steps' times, which their windows overwrite
