@@ -250,14 +250,22 @@ class BatchPlan:
         if out.size == 0:
             return out
         order = None
-        grid = t[0] if t.strides[0] == 0 else t  # one grid shared by every problem
+        shared = t.strides[0] == 0  # one grid for every problem (a broadcast row)
+        grid = t[0] if shared else t
         if not bool(np.all(grid[..., 1:] >= grid[..., :-1])):
-            order = np.argsort(t, axis=1, kind="stable")
-            t = np.take_along_axis(t, order, axis=1)
+            if shared:
+                order = np.argsort(grid, kind="stable")
+                t = np.broadcast_to(grid[order], t.shape)
+            else:
+                order = np.argsort(t, axis=1, kind="stable")
+                t = np.take_along_axis(t, order, axis=1)
+        elif not shared:
+            t = np.ascontiguousarray(t)
+        m_total = t.shape[1]
+        flat_out = out.reshape(-1, out.shape[-1])
         bp = self.breakpoints
         z_b = self.boundary_states
         dur = self.step_durations
-        shared = t.strides[0] == 0
         for win in step_windows(t, bp):
             k = win.step
             rows: Any = win.problems
@@ -273,8 +281,9 @@ class BatchPlan:
                     tau = np.minimum(t[0, cols] - starts[0], lengths[0])
                 else:
                     tau = np.minimum(t[rows, cols] - starts[:, None], lengths[:, None])
-            else:
-                times = t[rows[:, None], win.columns]
+            else:  # (flat indices: cheaper than indexing two axes)
+                flat = (rows[:, None] * m_total + win.columns).reshape(-1)
+                times = t[0][win.columns] if shared else t.reshape(-1)[flat].reshape(rows.size, -1)
                 tau = np.minimum(times - starts[:, None], lengths[:, None])
             values = single_input_flow(
                 self.moving[k],
@@ -291,7 +300,7 @@ class BatchPlan:
             if win.aligned:
                 out[rows, cols] = values
             else:  # the padding lands on later steps' times, which their windows overwrite
-                out[rows[:, None], win.columns] = values
+                flat_out[flat] = values.reshape(-1, values.shape[-1])
         # After its own end a problem drifts with zero input (at rest it stays put).
         if np.any(t[:, -1] > bp[:, -1]):  # (rows sorted: the last time is the latest)
             after = np.maximum(t - bp[:, -1:], 0.0)[..., None]
@@ -303,7 +312,10 @@ class BatchPlan:
                     out[..., d * n : (d + 1) * n] += out[..., e * n : (e + 1) * n] * gain
         if order is not None:
             unsorted = np.empty_like(out)
-            np.put_along_axis(unsorted, order[..., None], out, axis=1)
+            if order.ndim == 1:
+                unsorted[:, order] = out
+            else:
+                np.put_along_axis(unsorted, order[..., None], out, axis=1)
             out = unsorted
         return out
 
