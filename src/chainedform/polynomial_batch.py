@@ -34,6 +34,9 @@ from .polynomial import PolynomialSegment
 
 __all__ = ["PolynomialBatchPlan"]
 
+_CHUNK = 1 << 12  # problems whose state coefficients are held at once by ``states``
+_POINTS = 1 << 13  # points whose coefficients are gathered at once by ``states``
+
 
 def _row_value(value: np.ndarray) -> Any:
     return value.tolist()
@@ -156,11 +159,10 @@ class PolynomialBatchPlan:
         return self.boundary_states[:, -1]
 
     def _local(self, t: ArrayLike) -> tuple[FloatArray, np.ndarray, FloatArray]:
-        """Times (N, M_t), their piece and normalised time in the piece."""
+        """Times (N, M_t), their piece and normalised time in the piece (a shared grid
+        ``(M_t,)`` stays one row broadcast to every problem)."""
         t = as_float_array(t, "t")
-        if t.ndim == 1:
-            t = np.broadcast_to(t, (len(self), t.shape[0]))
-        if t.ndim != 2 or t.shape[0] != len(self):
+        if t.ndim not in (1, 2) or (t.ndim == 2 and t.shape[0] != len(self)):
             raise ValueError(f"t must have shape (M,) or ({len(self)}, M), got {t.shape}")
         T = self.total_duration
         slack = TIME_RTOL * max(1.0, T)
@@ -171,32 +173,65 @@ class PolynomialBatchPlan:
         t = np.clip(t, 0.0, T)
         h = self.piece_duration
         piece = np.minimum((t // h).astype(np.intp), self.n_pieces - 1)
-        return t, piece, t / h - piece
+        x = t / h - piece
+        if t.ndim == 1:  # one grid for every problem: rows broadcast (stride 0)
+            shape = (len(self), t.shape[0])
+            return (
+                np.broadcast_to(t, shape),
+                np.broadcast_to(piece, shape),
+                np.broadcast_to(x, shape),
+            )
+        return t, piece, x
 
     def states(self, t: ArrayLike) -> FloatArray:
         """Exact states at times ``t`` (``(M_t,)`` or ``(N, M_t)``): ``(N, M_t, n_states)``."""
         t, piece, x = self._local(t)
-        out = np.empty((*t.shape, self.model.n_states))
+        n_states = self.model.n_states
+        out = np.empty((*t.shape, n_states))
+        if out.size == 0:
+            return out
+        shared = t.strides[0] == 0  # one grid for every problem: its pieces found once
+        if shared:
+            piece, x = piece[0], x[0]
         z_b = self.boundary_states
         h = self.piece_duration
-        for q in range(self.n_pieces):
-            mask = piece == q
-            if not mask.any():
-                continue
-            rows = np.nonzero(mask)[0]
-            c = chain_coefficients(
-                self.model,
-                z_b[rows, q],
-                self.u1[rows, q, :, None],
-                self.u2[rows, q, :, None],
-                h,
-                0.0,
-            )[..., 0].real  # (R, n_states, M')
-            xr = x[mask]
-            val = c[..., -1]
-            for j in range(c.shape[-1] - 2, -1, -1):
-                val = val * xr[:, None] + c[..., j]
-            out[mask] = val
+        for lo in range(0, len(self), _CHUNK):
+            rows = slice(lo, lo + _CHUNK)
+            for q in range(self.n_pieces):
+                mask = piece == q
+                if not mask.any():
+                    continue
+                # Each problem's states on the piece as polynomials in x, (G, M', n_states)
+                coef = np.ascontiguousarray(
+                    chain_coefficients(
+                        self.model,
+                        z_b[rows, q],
+                        self.u1[rows, q, :, None],
+                        self.u2[rows, q, :, None],
+                        h,
+                        0.0,
+                    )[..., 0].real.transpose(0, 2, 1)
+                )
+                if shared:
+                    cols = np.flatnonzero(mask)
+                    target: Any = slice(int(cols[0]), int(cols[-1]) + 1)
+                    if cols.size != target.stop - target.start:
+                        target = cols
+                    powers = _powers(x[cols], coef.shape[1])  # (m, M')
+                    out[rows, target] = np.matmul(powers, coef)
+                    continue
+                sub = mask[rows]
+                owner = np.nonzero(sub)[0]
+                xs = x[rows][sub]
+                values = np.empty((xs.size, n_states))
+                for p0 in range(0, xs.size, _POINTS):  # Horner, point by point
+                    c = coef[owner[p0 : p0 + _POINTS]]  # (points, M', n_states)
+                    xp = xs[p0 : p0 + _POINTS, None]
+                    val = c[:, -1]
+                    for j in range(c.shape[1] - 2, -1, -1):
+                        val = val * xp + c[:, j]
+                    values[p0 : p0 + _POINTS] = val
+                out[rows][sub] = values
         assert self.empty is not None
         out[self.empty] = self.start[self.empty][:, None, :]
         return out
@@ -262,3 +297,14 @@ class PolynomialBatchPlan:
 
     def __repr__(self) -> str:
         return f"PolynomialBatchPlan(N={len(self)}, {self.model}, pieces={self.n_pieces})"
+
+
+def _powers(x: FloatArray, n: int) -> FloatArray:
+    """``x**p`` for ``p = 0..n - 1`` by products: shape ``(S, n)`` from ``x`` of shape ``(S,)``."""
+    out = np.empty((x.size, n))
+    out[:, 0] = 1.0
+    if n > 1:
+        out[:, 1] = x
+    for p in range(2, n):
+        np.multiply(out[:, p - 1], x, out=out[:, p])
+    return out
