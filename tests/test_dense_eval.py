@@ -9,6 +9,7 @@ import pytest
 
 import chainedform as cf
 from chainedform import _quasipoly as qp
+from chainedform.segments import single_input_flow
 from chainedform.simulate import simulate
 
 
@@ -147,3 +148,89 @@ def test_repeated_evaluation_uses_the_right_start_state() -> None:
     np.testing.assert_array_equal(fresh.flow(z_b, tau), first_b)
     # xi2 moves only with its own velocity during a u1 phase
     np.testing.assert_allclose(first_a[:, 1], z_a[1] + z_a[4] * tau, rtol=0, atol=1e-15)
+
+
+def _states_per_plan(batch: cf.BatchPlan | cf.PolynomialBatchPlan, t: np.ndarray) -> None:
+    """Every problem's row of ``batch.states(t)`` against its own plan (1e-12 of the scale:
+    the same closed form, summed in another order)."""
+    states = batch.states(t)
+    grid = np.broadcast_to(t, (len(batch), t.shape[-1]))
+    for i in range(len(batch)):
+        plan = batch[i]
+        inside = grid[i] <= plan.duration
+        ref = plan.states(grid[i][inside])
+        scale = max(1.0, float(np.abs(ref).max(initial=0.0)))
+        np.testing.assert_allclose(states[i][inside], ref, rtol=0, atol=1e-12 * scale)
+
+
+@pytest.mark.parametrize(
+    ("model", "profile"),
+    [
+        (cf.SECOND_ORDER, cf.Sinusoid()),
+        (cf.ChainedForm(3, 4), cf.Sinusoid()),
+        (cf.ChainedForm(3, 3), cf.BangBang()),
+        (cf.ChainedForm(2, 4), cf.MinimumEnergy()),
+    ],
+    ids=str,
+)
+def test_batch_states_with_shared_durations_equal_each_plan(
+    model: cf.ChainedForm, profile: cf.Profile
+) -> None:
+    # One grid and one duration per step: every problem of a window has the same local
+    # times (evaluated once for all); a dropped step in a few problems shifts their windows.
+    rng = np.random.default_rng(11)
+    n, steps = 90, 5
+    disp = rng.uniform(-2.0, 2.0, (n, steps))
+    disp[::9, 2] = 0.0
+    batch = cf.BatchPlan(
+        rng.uniform(-1.0, 1.0, (n, model.n_states)),
+        tuple(1 + k % 2 for k in range(steps)),
+        (profile,) * steps,
+        disp,
+        rng.uniform(0.3, 2.0, steps),
+        model=model,
+    )
+    shared = np.linspace(0.0, float(batch.duration.max()), 73)
+    for t in (shared, shared[::-1].copy(), shared[rng.permutation(shared.size)]):
+        _states_per_plan(batch, t)
+
+
+def test_single_input_flow_writes_into_a_strided_out() -> None:
+    rng = np.random.default_rng(3)
+    z0 = rng.normal(size=(3, 4, 6))
+    disp, dur = rng.normal(size=(3, 4)), rng.uniform(0.5, 2.0, (3, 4))
+    tau = dur[..., None] * np.linspace(0.0, 1.0, 7)
+    expected = single_input_flow(1, disp, dur, cf.Sinusoid(), z0, tau)
+    big = np.zeros((3, 5, 9, 6))
+    got = single_input_flow(1, disp, dur, cf.Sinusoid(), z0, tau, out=big[:, :4, 1:8])
+    assert got.base is not None
+    np.testing.assert_array_equal(big[:, :4, 1:8], expected)
+    assert not big[:, 4].any() and not big[:, :, 0].any() and not big[:, :, 8].any()
+    # one row of local times shared by every problem (one duration)
+    shared = single_input_flow(2, disp, 1.5, cf.Sinusoid(), z0, np.linspace(0.0, 1.5, 7))
+    rows = single_input_flow(
+        2,
+        disp,
+        np.full((3, 4), 1.5),
+        cf.Sinusoid(),
+        z0,
+        np.tile(np.linspace(0.0, 1.5, 7), (3, 4, 1)),
+    )
+    np.testing.assert_allclose(shared, rows, rtol=0, atol=1e-14 * np.abs(rows).max())
+
+
+@pytest.mark.parametrize("model", [cf.SECOND_ORDER, cf.ChainedForm(1, 3)], ids=str)
+def test_polynomial_batch_states_equal_each_plan(model: cf.ChainedForm) -> None:
+    rng = np.random.default_rng(4)
+    n = 12
+    z0 = np.zeros((n, model.n_states))
+    z0[:, :3] = rng.uniform(-2.0, 2.0, (n, 3))
+    zf = np.zeros((n, model.n_states))
+    zf[:, :3] = rng.uniform(-2.0, 2.0, (n, 3))
+    zf[1] = z0[1]  # an empty plan
+    batch = cf.plan(z0, zf, method="min_energy", model=model)
+    assert isinstance(batch, cf.PolynomialBatchPlan)
+    T = batch.total_duration
+    shared = np.linspace(0.0, T, 41)
+    for t in (shared, rng.uniform(0.0, T, 23), rng.uniform(0.0, T, (n, 17))):
+        _states_per_plan(batch, t)
