@@ -25,10 +25,14 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._validation import FloatArray
 
-__all__ = ["RealRows", "fill_basis", "real_rows"]
+__all__ = ["PRODUCT_SIZE", "RealRows", "fill_basis", "real_rows", "row_products"]
 
 #: Points per block: the basis of a block stays in the processor's cache.
 _BLOCK = 4096
+#: Largest ``rows * inner * columns`` of one matrix product here: above about this size a
+#: BLAS library starts threads, which cost far more than these small products (and compete
+#: with other processes), so larger products run as stacks of products of this size.
+PRODUCT_SIZE = 1 << 17
 
 
 @dataclass(frozen=True, eq=False)
@@ -67,11 +71,8 @@ class RealRows:
         if len(self.basis) == 1:  # constants
             out[...] = self.coef[0]
             return out
-        scratch = np.empty((self.n_rows, min(x.size, _BLOCK)))
         for lo, block in self._blocks(x):
-            rows = scratch[:, : block.shape[1]]
-            self._combine(block, rows)
-            out[lo : lo + block.shape[1]] = rows.T
+            row_products(block.T, self.coef, out[lo : lo + block.shape[1]])
         return out
 
     def rows(self, x: ArrayLike) -> FloatArray:
@@ -82,7 +83,7 @@ class RealRows:
             out[...] = self.coef[0][:, None]
             return out
         for lo, block in self._blocks(x):
-            self._combine(block, out[:, lo : lo + block.shape[1]])
+            row_products(block.T, self.coef, out[:, lo : lo + block.shape[1]].T)
         return out
 
     def _blocks(self, x: FloatArray) -> Iterator[tuple[int, FloatArray]]:
@@ -95,10 +96,19 @@ class RealRows:
             fill_basis(self.w, self.basis, xs, block)
             yield lo, block
 
-    def _combine(self, basis: FloatArray, out: FloatArray) -> None:
-        # einsum's own loops: a BLAS product would start threads, which cost more than
-        # these small products and compete with other processes.
-        np.einsum("kn,kr->rn", basis, self.coef, out=out)
+
+def row_products(a: FloatArray, b: FloatArray, out: NDArray[np.float64]) -> None:
+    """``out = a @ b`` for ``a`` of shape ``(S, K)`` and ``b`` ``(K, R)`` (any strides) into
+    ``out`` ``(S, R)``, as a stack of products of at most :data:`PRODUCT_SIZE`."""
+    n, inner = a.shape
+    cols = b.shape[1]
+    rows = max(1, PRODUCT_SIZE // max(1, inner * cols))
+    full = n - n % rows if n > rows else 0
+    if full:  # (splitting the first axis is a view for any strides)
+        stacked = np.reshape(out[:full], (-1, rows, cols), copy=False)
+        np.matmul(a[:full].reshape(-1, rows, inner), b, out=stacked)
+    if full < n:
+        np.matmul(a[full:], b, out=out[full:])
 
 
 def fill_basis(

@@ -32,7 +32,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _quasipoly as qp
 from ._flow import chain_coefficients
-from ._real_rows import fill_basis, real_rows
+from ._real_rows import PRODUCT_SIZE, fill_basis, real_rows, row_products
 from ._validation import FloatArray
 from .model import SECOND_ORDER, ChainedForm
 from .profiles import Profile
@@ -41,9 +41,6 @@ __all__ = ["single_input_end", "single_input_flow"]
 
 #: Points evaluated at once by :func:`single_input_flow` (bounds its temporaries).
 _POINTS_PER_CHUNK = 1 << 15
-#: Problems per matrix product of the per-problem coefficients (each product stays below
-#: the size at which a BLAS library would start threads).
-_PRODUCT_ROWS = 64
 
 
 class _TemplatePiece(NamedTuple):
@@ -251,21 +248,23 @@ def single_input_flow(
     except ValueError:
         views, direct = np.empty((coef.shape[0], m, n_states)), False
     t_flat = t_safe.reshape(-1)
+    n_basis = tpl.table.shape[1]
+    # points per problem in one product (of the basis and its coefficients)
+    width = min(m, _POINTS_PER_CHUNK, max(1, PRODUCT_SIZE // (n_basis * n_states)))
     if t_flat.size and t_flat.min() == t_flat.max() and _shared_rows(tau):
         # Every problem at the same s (one grid, one duration): the basis once for all.
         s_row = tau[(0,) * (tau.ndim - 1)] / t_flat[0]
-        basis = np.empty((tpl.table.shape[1], min(m, _POINTS_PER_CHUNK)))
-        for lo in range(0, m, _POINTS_PER_CHUNK):
-            s_c = s_row[lo : lo + _POINTS_PER_CHUNK]
+        basis = np.empty((n_basis, width))
+        for lo in range(0, m, width):
+            s_c = s_row[lo : lo + width]
             b = basis[:, : s_c.size]
             _fill_pieces(tpl, s_c, b)
             np.matmul(b.T, coef, out=views[:, lo : lo + s_c.size])
     else:
         s = np.broadcast_to(tau, (*lead, m)) / np.broadcast_to(t_safe, lead)[..., None]
         s = s.reshape(-1, m)
-        width = min(m, _POINTS_PER_CHUNK)
         per_chunk = max(1, _POINTS_PER_CHUNK // width)
-        basis = np.empty((tpl.table.shape[1], min(s.shape[0], per_chunk) * width))
+        basis = np.empty((n_basis, min(s.shape[0], per_chunk) * width))
         for g0 in range(0, s.shape[0], per_chunk):
             for lo in range(0, m, width):
                 s_c = s[g0 : g0 + per_chunk, lo : lo + width]
@@ -290,18 +289,8 @@ def _shared_rows(tau: FloatArray) -> bool:
 def _problem_coefficients(weights: FloatArray, table: FloatArray) -> FloatArray:
     """``sum_r weights[r, g] table[r]``: shape ``(G, K, n_states)``."""
     n_pairs, n_basis, n_states = table.shape
-    rows = np.ascontiguousarray(weights.T)  # (G, R)
-    flat = table.reshape(n_pairs, -1)
-    out = np.empty((rows.shape[0], n_basis * n_states))
-    full = rows.shape[0] - rows.shape[0] % _PRODUCT_ROWS
-    if full:
-        np.matmul(
-            rows[:full].reshape(-1, _PRODUCT_ROWS, n_pairs),
-            flat,
-            out=out[:full].reshape(-1, _PRODUCT_ROWS, flat.shape[1]),
-        )
-    if full < rows.shape[0]:
-        np.matmul(rows[full:], flat, out=out[full:])
+    out = np.empty((weights.shape[1], n_basis * n_states))
+    row_products(weights.T, table.reshape(n_pairs, -1), out)
     return out.reshape(-1, n_basis, n_states)
 
 
