@@ -118,43 +118,49 @@ def fill_basis(
     (shape ``(S,)``) into the rows of ``out`` (shape ``(K, S)``)."""
     top_j = max(j for _, j, _ in basis)
     top_m = max(m for m, _, _ in basis)
-    sin, cm1 = _harmonics(w, x, top_j)
+    # One buffer for every intermediate row (fresh temporaries cost more than the products).
+    work = np.empty((3 + max(top_m - 1, 0) + top_j, x.size))
+    sin, cm1 = _harmonics(w, x, top_j, work[:3])
+    powers = [x, x]
+    for m in range(2, top_m + 1):
+        powers.append(np.multiply(powers[-1], x, out=work[1 + m]))
+    cos_rows = work[2 + max(top_m, 1) :]
     cos: dict[int, FloatArray] = {}
-    powers = [np.ones(0), x]
-    for _ in range(2, top_m + 1):
-        powers.append(powers[-1] * x)
     for k, (m, j, kind) in enumerate(basis):
         row = out[k]
         if m == 0:
             if j == 0:
-                row[...] = 1.0
+                row.fill(1.0)
             else:
-                row[...] = sin[j] if kind else cm1[j]
+                np.copyto(row, sin[j] if kind else cm1[j])
         elif j == 0:
-            row[...] = powers[m]
+            np.copyto(row, powers[m])
         elif kind:
             np.multiply(powers[m], sin[j], out=row)
         else:
             if j not in cos:
-                cos[j] = 1.0 + cm1[j]
+                cos[j] = np.add(cm1[j], 1.0, out=cos_rows[j - 1])
             np.multiply(powers[m], cos[j], out=row)
 
 
-def _harmonics(w: float, x: FloatArray, top: int) -> tuple[list[Any], list[Any]]:
+def _harmonics(w: float, x: FloatArray, top: int, work: FloatArray) -> tuple[list[Any], list[Any]]:
     """``sin(j w x)`` and ``cos(j w x) - 1`` for ``j = 0..top`` (index ``j``; ``j = 0`` unused).
 
     The base frequency from ``sin`` of the angle and of its half (``cos - 1 = -2 sin**2``
     of the half angle, accurate near 0); higher harmonics by the doubling and addition
-    identities, which keep ``cos - 1`` a sum of terms of one sign near 0.
+    identities, which keep ``cos - 1`` a sum of terms of one sign near 0. The base
+    harmonic is computed in the rows of ``work`` (shape ``(3, S)``).
     """
     sin: list[Any] = [None] * (top + 1)
     cm1: list[Any] = [None] * (top + 1)
     if top == 0:
         return sin, cm1
-    theta = w * x
-    sin[1] = np.sin(theta)
-    half = np.sin(0.5 * theta)
-    cm1[1] = -2.0 * half * half
+    half = np.multiply(x, w, out=work[0])  # the angle, then its half's sine
+    sin[1] = np.sin(half, out=work[1])
+    np.multiply(half, 0.5, out=half)
+    np.sin(half, out=half)
+    cm1[1] = np.multiply(half, -2.0, out=work[2])
+    cm1[1] *= half
     for j in range(2, top + 1):
         if j % 2 == 0:
             s, c = sin[j // 2], cm1[j // 2]

@@ -89,7 +89,7 @@ def step_windows(t: FloatArray, breakpoints: FloatArray) -> Iterator[Window]:
             width = int(runs[lo])
             similar = int(np.searchsorted(-runs, -width / _RATIO, side="right"))
             hi = min(max(similar, lo + -(-_MIN_POINTS // width)), lo + max(1, _POINTS // width))
-            rows = active[lo:hi]
+            rows = np.sort(active[lo:hi])  # (ascending: the gathers walk memory in order)
             columns = np.minimum(first[rows, k][:, None] + np.arange(width), m_total - 1)
             yield Window(k, rows, columns, column[rows], False)
             lo = hi
