@@ -262,7 +262,8 @@ class BatchPlan:
         elif not shared:
             t = np.ascontiguousarray(t)
         m_total = t.shape[1]
-        flat_out = out.reshape(-1, out.shape[-1])
+        # each state as one item of 8 * n_states bytes: a flat np.put moves whole states
+        items = out.view(np.dtype((np.void, out.itemsize * out.shape[-1]))).reshape(-1)
         bp = self.breakpoints
         z_b = self.boundary_states
         dur = self.step_durations
@@ -283,7 +284,11 @@ class BatchPlan:
                     tau = np.minimum(t[rows, cols] - starts[:, None], lengths[:, None])
             else:  # (flat indices: cheaper than indexing two axes)
                 flat = (rows[:, None] * m_total + win.columns).reshape(-1)
-                times = t[0][win.columns] if shared else t.reshape(-1)[flat].reshape(rows.size, -1)
+                times = (
+                    t[0][win.columns]
+                    if shared
+                    else np.take(t.reshape(-1), flat).reshape(rows.size, -1)
+                )
                 tau = np.minimum(times - starts[:, None], lengths[:, None])
             values = single_input_flow(
                 self.moving[k],
@@ -300,7 +305,7 @@ class BatchPlan:
             if win.aligned:
                 out[rows, cols] = values
             else:  # the padding lands on later steps' times, which their windows overwrite
-                flat_out[flat] = values.reshape(-1, values.shape[-1])
+                np.put(items, flat, values.view(items.dtype).reshape(-1))
         # After its own end a problem drifts with zero input (at rest it stays put).
         if np.any(t[:, -1] > bp[:, -1]):  # (rows sorted: the last time is the latest)
             after = np.maximum(t - bp[:, -1:], 0.0)[..., None]
