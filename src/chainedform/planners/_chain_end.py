@@ -17,6 +17,7 @@ from .._validation import FloatArray, as_float_array, finite_float, positive_flo
 __all__ = [
     "PROFILES",
     "Step",
+    "end_state",
     "position_shift_coefficient",
     "sequence_end_state",
     "u1_levels",
@@ -177,12 +178,25 @@ def sequence_end_state(
     x = _positions(start, "start", length).tolist()  # Python floats: scalar steps are faster
     t = positive_float(duration, "duration")
     rho = finite_float(duration_ratio, "duration_ratio")
-    four = length == 4 and order in (2, 3)
-    if not (order == 1 or length == 3 or four):
+    if not (order == 1 or length == 3 or (length == 4 and order in (2, 3))):
         raise ValueError(f"no closed form for order {order} and length {length}")
+    return end_state(order, x, steps, profile, t, rho)
+
+
+def end_state(
+    order: int, x: list[float], steps: Sequence[Step], profile: str, t: float, rho: float
+) -> FloatArray:
+    """:func:`sequence_end_state` for arguments already checked.
+
+    ``x`` holds the start positions as Python floats (it is overwritten with the end
+    positions); ``t`` and ``rho`` are the duration and the duration ratio.
+    """
+    length = len(x)
+    four = length == 4 and order in (2, 3)
     k_res = velocity_residue_coefficient(order, profile) if four else 0.0
     q_pos = position_shift_coefficient(order, profile) if four else 0.0
     w = 0.0
+    n_tail = length - 1
     for inp, disp in steps:
         if inp == 2:
             x[1] += disp
@@ -200,9 +214,9 @@ def sequence_end_state(
             # exp(D N) on (xi2..xin): new xi_{j+2} = sum_m xi_{j+2-m} D**m / m!, m = 0..j
             tail = x[1:]
             taylor = [1.0]
-            for m in range(1, len(tail)):
+            for m in range(1, n_tail):
                 taylor.append(taylor[-1] * disp / m)
-            for j in range(1, len(tail)):
+            for j in range(1, n_tail):
                 acc = 0.0
                 for value, coefficient in zip(tail[j::-1], taylor, strict=False):  # m = 0..j
                     acc += value * coefficient

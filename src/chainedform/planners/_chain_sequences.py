@@ -48,7 +48,7 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._validation import FloatArray, as_float_array, finite_float, positive_float
+from .._validation import as_float_array, finite_float, positive_float
 from ._chain_end import (
     PROFILES,
     Step,
@@ -66,7 +66,9 @@ __all__ = [
     "chain_sequence",
     "first_order_sequence",
     "first_order_sequence_fewest_phases",
+    "first_order_steps",
     "four_coordinate_sequence",
+    "four_coordinate_steps",
     "position_shift_coefficient",
     "sequence_end_state",
     "u1_levels",
@@ -142,8 +144,13 @@ def first_order_sequence(start: ArrayLike, goal: ArrayLike, level: float = 1.0) 
         raise ValueError(f"start must have shape (n,) with n >= 3, got {x0.shape}")
     n = x0.size
     xf = _positions(goal, "goal", n)
-    c = _level(level)
-    a, b = x0.tolist(), xf.tolist()
+    return first_order_steps(x0.tolist(), xf.tolist(), _level(level))
+
+
+def first_order_steps(a: list[float], b: list[float], c: float) -> tuple[Step, ...]:
+    """:func:`first_order_sequence` for checked arguments: positions ``a`` and ``b`` (Python
+    floats, ``n >= 3`` each) and the level ``c > 0``."""
+    n = len(a)
     target, size = _moment_targets(a, b)
     steps: list[Step] = []
     xi2 = a[1]
@@ -227,7 +234,12 @@ def first_order_sequence_fewest_phases(
 
 
 def _four_steps(
-    x0: FloatArray, xf: FloatArray, b: float, c: float, pair_gain: float, adjust_gain: float
+    x0: Sequence[float],
+    xf: Sequence[float],
+    b: float,
+    c: float,
+    pair_gain: float,
+    adjust_gain: float,
 ) -> list[Step]:
     g1 = float(xf[0] - x0[0])
     g3 = float(xf[2] - x0[2])
@@ -321,6 +333,13 @@ def four_coordinate_sequence(
     rho = finite_float(duration_ratio, "duration_ratio")
     if rho < 0.0:
         raise ValueError(f"duration_ratio must be >= 0, got {rho!r}")
+    return four_coordinate_steps(order, x0.tolist(), xf.tolist(), c, profile, rho)
+
+
+def four_coordinate_steps(
+    order: int, x0: list[float], xf: list[float], c: float, profile: str, rho: float
+) -> tuple[Step, ...]:
+    """:func:`four_coordinate_sequence` for checked arguments (positions as Python floats)."""
     k_res = velocity_residue_coefficient(order, profile)
     pair_gain = 1.0 + k_res * (1.0 + rho)
     adjust_gain = k_res * (1.0 + rho) - 1.0

@@ -13,14 +13,15 @@ from typing import Any
 
 import numpy as np
 
-from .._validation import duration_float, magnitude_float
+from .._validation import duration_float, magnitude_float, positive_float
 from ..errors import SolverError
 from ..plans import Plan
 from ..problem import Problem
 from ..profiles import Profile, get_profile
 from ..segments import Phase
 from ._capabilities import ModelSet
-from ._chain_sequences import chain_sequence, sequence_end_state
+from ._chain_end import _check_profile, end_state
+from ._chain_sequences import first_order_steps, four_coordinate_steps
 from ._verify import verify_plan
 
 __all__ = ["GOAL_RTOL", "LONG_CHAINS", "plan_long_chain"]
@@ -111,16 +112,16 @@ def plan_long_chain(
         raise ValueError("objective='time' chooses the phase duration itself; drop phase_duration")
     if objective is None and problem.max_input is not None and phase_duration is None:
         objective = "time"
-    steps = chain_sequence(
-        model.order,
-        model.length,
-        problem.start_positions,
-        problem.goal_positions,
-        level,
-        prof.name,
-    )
+    k, n = model.order, model.length
+    _check_profile(k, prof.name)
+    level = positive_float(level, "level")
+    v0, vf = problem.values  # at rest: the positions, as Python floats
+    start, goal = list(v0[:n]), list(vf[:n])
+    if k == 1:
+        steps = first_order_steps(start, goal, level)
+    else:  # length 4, order 2 or 3 (LONG_CHAINS)
+        steps = four_coordinate_steps(k, start, goal, level, prof.name, 1.0)
     steps = tuple((i, d) for i, d in steps if d != 0.0)
-    k = model.order
     if objective == "time":
         assert problem.max_input is not None
         peak = prof.peak_coefficient_at(k)
@@ -153,9 +154,7 @@ def plan_long_chain(
     if problem.max_input is not None:
         meta["max_input"] = list(problem.max_input)
     result = Plan._trusted(problem.start, tuple(segments), meta, model)  # start: read-only
-    end = sequence_end_state(
-        k, model.length, problem.start_positions, steps, prof.name, duration=duration
-    )
+    end = end_state(k, start, steps, prof.name, duration, 1.0)
     _verify(result, problem, end, steps)
     return result
 

@@ -10,6 +10,7 @@ is recorded as ``plan.status`` (see :data:`STATUS_KEYS`), which
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from functools import lru_cache
 from typing import Any
 
@@ -29,6 +30,7 @@ __all__ = [
     "STATUS_KEYS",
     "TINY_SCALE",
     "chain_weights",
+    "end_error",
     "relative_error",
     "status",
     "verify_plan",
@@ -68,6 +70,18 @@ def chain_weights(model: ChainedForm) -> FloatArray:
 def relative_error(end: np.ndarray, goal: np.ndarray, scale: float) -> float:
     """``max_i abs(end_i - goal_i) / scale``."""
     return float(np.max(np.abs(end - goal))) / scale
+
+
+def end_error(end: Sequence[float], goal: Sequence[float]) -> float:
+    """``max_i abs(end_i - goal_i)`` of two states as Python floats (NaN if one is NaN)."""
+    error = 0.0
+    for a, b in zip(end, goal, strict=True):
+        d = abs(a - b)
+        if not d <= error:  # larger, or NaN
+            error = d
+            if d != d:
+                break
+    return error
 
 
 def status(
@@ -138,8 +152,8 @@ def verify_plan(
         If the plan's inputs or duration leave the floating-point range.
     """
     z_end = plan.final_state if end is None else end
-    error = float(np.max(np.abs(z_end - problem.goal)))
-    relative = relative_error(z_end, problem.goal, problem.scale)
+    error = end_error(z_end.tolist(), problem.values[1])
+    relative = error / problem.scale
     if not relative <= GOAL_RTOL:
         raise SolverError(
             f"{method}: the exact end state misses the goal by {error!r} (relative "

@@ -350,8 +350,9 @@ def _solve_long_chain(problem: Problem, **options: Any) -> Plan:
         raise ValueError(
             f"state_switching plans {problem.model} one problem at a time; call it per problem"
         )
-    if problem.is_trivial:
-        meta = {"method": "state_switching", "goal": problem.goal.tolist()}
+    start, goal = problem.values
+    if start == goal:  # problem.is_trivial, on the Python floats at hand
+        meta = {"method": "state_switching", "goal": list(goal)}
         empty = Plan._trusted(np.array(problem.start), (), meta, problem.model)
         empty._record_status(status(0.0, 0.0))
         return empty
