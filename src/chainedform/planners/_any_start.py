@@ -146,11 +146,7 @@ def brake(
             tau_min = (
                 0.0
                 if spec.max_input is None
-                else float(
-                    min_time_split(
-                        np.array([disp]), (2,), spec.max_input, spec.peak_coefficient, 2
-                    )[0]
-                )
+                else min_time_split((disp,), (2,), spec.max_input, spec.peak_coefficient, 2)[0]
             )
             push(Phase(2, t, piece_duration(tau_min), disp, spec.profile))
             z[1] = level  # exactly (the flow gives it up to rounding)

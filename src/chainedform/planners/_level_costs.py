@@ -108,7 +108,14 @@ def magnitude_cost(mags: Any, w1: float, w2: float, order: int) -> Any:
         m0, m1, m2, m3, m4 = mags
         return w2 * (m0**e + m2**e + m4**e) + w1 * (m1**e + m3**e)
     a0, a1, a2, a3, a4 = mags**e  # stacked (5, ...): one power for all five
-    return w2 * (a0 + a2 + a4) + w1 * (a1 + a3)
+    # w2 (a0 + a2 + a4) + w1 (a1 + a3), in place: the same operations in the same order
+    out = a0 + a2
+    out += a4
+    out *= w2
+    u1 = a1 + a3
+    u1 *= w1
+    out += u1
+    return out
 
 
 def weighted_cost(disp: Any, w1: float, w2: float, order: int) -> Any:
@@ -135,11 +142,11 @@ def point_cost(
 
 
 def admissible_cost(disp: Slots, w1: float, w2: float, order: int) -> float:
-    """``J`` of five displacements, ``inf`` when one exceeds ``MAX_DISPLACEMENT``."""
+    """``J`` of five displacements (floats), ``inf`` when one exceeds ``MAX_DISPLACEMENT``."""
     d0, d1, d2, d3, d4 = disp
     mags = (abs(d0), abs(d1), abs(d2), abs(d3), abs(d4))
     if max(mags) <= MAX_DISPLACEMENT:  # NaN fails too
-        return float(magnitude_cost(mags, w1, w2, order))
+        return magnitude_cost(mags, w1, w2, order)
     return math.inf
 
 
@@ -182,9 +189,9 @@ def grid_costs(
         # one stacked array: one power and one admissibility test for all five slots
         mags = np.array(slot_displacements(s1, s2, x2, g2, d1_total, d3_total))
         np.abs(mags, out=mags)
-        values = magnitude_cost(mags, w1, w2, order)
         # the pole s1 == s2 divides by zero: its inf or NaN u1 slots fail the comparison
-        ok = mags.max(axis=0) <= MAX_DISPLACEMENT
+        ok = np.maximum.reduce(mags) <= MAX_DISPLACEMENT
+        values = magnitude_cost(mags, w1, w2, order)
     return np.where(ok, values, np.inf)
 
 

@@ -124,24 +124,26 @@ def minimise_on_lines(
         radius = 16.0 * size**2
     y = np.array([fx for _, fx in lines], dtype=np.float64)[:, None] + radius * UNIT_GRID
     if math.isfinite(b):
-        y = np.clip(y, -b, b)
+        y = np.minimum(np.maximum(y, -b, out=y), b, out=y)  # np.clip, without its wrapper
     s1, s2 = y.copy(), y.copy()  # the free level is y, the fixed one fills its row
     for r, (wk, fx) in enumerate(lines):
         (s1 if wk == 0 else s2)[r] = fx
     values = grid_costs(s1, s2, x2, g2, d1_total, d3_total, w1, w2, order)
     # brackets around the best local minima of the grid of every line (the first point of a
-    # plateau only: clipping to the bound repeats levels)
+    # plateau only: clipping to the bound repeats levels); the values are inf or finite, so
+    # "not right < left" is "left <= right"
     is_min = values < np.inf
-    is_min[:, 1:] &= values[:, 1:] < values[:, :-1]
-    is_min[:, :-1] &= values[:, :-1] <= values[:, 1:]
-    flat = np.flatnonzero(is_min)
+    falls = values[:, 1:] < values[:, :-1]
+    is_min[:, 1:] &= falls
+    is_min[:, :-1] &= ~falls
+    flat = is_min.ravel().nonzero()[0]
     if not flat.size:
         return None if best is None or not math.isfinite(best[0]) else (best[1], best[2])
-    grid_values = values.ravel()[flat]
-    ranked = np.argsort(grid_values, kind="stable").tolist()
-    flat_list, gv = flat.tolist(), grid_values.tolist()
-    y_rows = y.tolist()
-    n_pts = len(y_rows[0])
+    flat_list = flat.tolist()
+    gv = values.ravel()[flat].tolist()
+    ranked = sorted(range(len(gv)), key=gv.__getitem__)  # stable: the first of equal values
+    level_at = y.item  # Python floats, read only where a bracket needs them
+    n_pts = y.shape[1]
     limit = REFINE_FACTOR * gv[ranked[0]]
     per_line = [0] * len(lines)
     bounds: list[LineBounds | None] = [None] * len(lines)
@@ -154,21 +156,26 @@ def minimise_on_lines(
             continue  # the best minima of every line, not only of the best line
         per_line[r] += 1
         wk, fx = lines[r]
-        y_row = y_rows[r]
-        y_c = y_row[col]
+        y_c = level_at(r, col)
         # The neighbouring *distinct* grid levels: clipping to the bound repeats levels,
         # and a minimum beside the bound lies between the last free level and the bound.
         i_lo, i_hi = col, col
-        while i_lo > 0 and y_row[i_lo] == y_c:
+        while i_lo > 0 and level_at(r, i_lo) == y_c:
             i_lo -= 1
-        while i_hi < n_pts - 1 and y_row[i_hi] == y_c:
+        while i_hi < n_pts - 1 and level_at(r, i_hi) == y_c:
             i_hi += 1
-        lo, hi = min(y_row[i_lo], y_c), max(y_row[i_hi], y_c)
+        lo, hi = min(level_at(r, i_lo), y_c), max(level_at(r, i_hi), y_c)
         # The cusps of this line (with s1 fixed: g2 and the single level; with s2 fixed:
-        # x2 and the single level) split the bracket into smooth pieces.
-        inside = sorted(
-            yc for yc in (g2 if wk == 0 else x2, single) if yc is not None and lo < yc < hi
-        )
+        # x2 and the single level) split the bracket into smooth pieces, in order.
+        inside = []
+        cusp = g2 if wk == 0 else x2
+        if lo < cusp < hi:
+            inside.append(cusp)
+        if single is not None and lo < single < hi:
+            if inside and single < inside[0]:
+                inside.insert(0, single)
+            else:
+                inside.append(single)
         line = bounds[r]
         if line is None:
             line = bounds[r] = LineBounds(wk, fx, x2, g2, d1_total, d3_total, w1, w2, order)

@@ -21,11 +21,10 @@ Slots with zero displacement get duration 0 (they are dropped).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
-
-from .._validation import FloatArray
 
 __all__ = [
     "energy_split",
@@ -33,58 +32,80 @@ __all__ = [
     "equal_split",
     "min_time_split",
     "peak_split",
+    "sum_in_order",
 ]
 
 #: Relative slack of the KKT search of :func:`energy_split_bounded` (rounding only).
 _KKT_RTOL = 1e-12
 
 
-def _bounds_of(inputs: Sequence[int], max_input: tuple[float, float] | None) -> FloatArray:
+Durations = tuple[float, ...]
+
+
+def _root(m: float, e: float) -> float:
+    """``m**e`` as numpy raises arrays to a power (``e = 1/2`` by a square root)."""
+    return math.sqrt(m) if e == 0.5 else m**e
+
+
+def sum_in_order(values: Sequence[float]) -> float:
+    """The sum in order, left to right (as numpy sums a handful of numbers)."""
+    out = 0.0
+    for v in values:
+        out += v
+    return out
+
+
+def _bounds_of(inputs: Sequence[int], max_input: tuple[float, float] | None) -> Durations:
     if max_input is None:
-        return np.ones(len(inputs))
-    return np.array([max_input[i - 1] for i in inputs], dtype=np.float64)
+        return (1.0,) * len(inputs)
+    return tuple(float(max_input[i - 1]) for i in inputs)
 
 
-def equal_split(disp: FloatArray, duration: float) -> FloatArray:
+def equal_split(disp: Sequence[float], duration: float) -> Durations:
     """``duration`` for every slot with a non-zero displacement."""
-    return np.where(disp != 0.0, duration, 0.0)
+    return tuple(duration if d != 0.0 else 0.0 for d in disp)
 
 
-def _share(a: FloatArray, total: float) -> FloatArray:
-    s = float(a.sum())
-    return total * a / s if s > 0.0 else np.zeros_like(a)
+def _share(a: Sequence[float], total: float) -> Durations:
+    s = sum_in_order(a)
+    return tuple(total * v / s for v in a) if s > 0.0 else (0.0,) * len(a)
 
 
-def energy_split(disp: FloatArray, total: float, order: int) -> FloatArray:
+def energy_split(disp: Sequence[float], total: float, order: int) -> Durations:
     """Energy-optimal durations ``T_i = total abs(D_i)**(1/k) / S``."""
-    return _share(np.abs(disp) ** (1.0 / order), total)
+    e = 1.0 / order
+    return _share([_root(abs(d), e) for d in disp], total)
 
 
 def peak_split(
-    disp: FloatArray,
+    disp: Sequence[float],
     total: float,
     inputs: Sequence[int],
     max_input: tuple[float, float] | None,
     order: int,
-) -> FloatArray:
+) -> Durations:
     """Durations that minimise the largest ``abs(u_i) / U_i`` over the plan (all phases equal)."""
-    return _share((np.abs(disp) / _bounds_of(inputs, max_input)) ** (1.0 / order), total)
+    e = 1.0 / order
+    bounds = _bounds_of(inputs, max_input)
+    return _share([_root(abs(d) / u, e) for d, u in zip(disp, bounds, strict=True)], total)
 
 
 def min_time_split(
-    disp: FloatArray,
+    disp: Sequence[float],
     inputs: Sequence[int],
     max_input: tuple[float, float],
     peak_coefficient: float,
     order: int,
-) -> FloatArray:
+) -> Durations:
     """Shortest durations under ``abs(u_j) <= U_j``: ``(c abs(D_i) / U_i)**(1/k)``."""
-    return (peak_coefficient * np.abs(disp) / _bounds_of(inputs, max_input)) ** (1.0 / order)
+    e = 1.0 / order
+    bounds = _bounds_of(inputs, max_input)
+    return tuple(_root(peak_coefficient * abs(d) / u, e) for d, u in zip(disp, bounds, strict=True))
 
 
 def energy_split_bounded(
-    disp: FloatArray, total: float, lower: FloatArray, order: int
-) -> FloatArray | None:
+    disp: Sequence[float], total: float, lower: Sequence[float], order: int
+) -> Durations | None:
     """Energy-optimal durations adding up to ``total`` with ``T_i >= lower_i``.
 
     KKT: ``T_i = max(lower_i, mu a_i)``, ``a_i = abs(D_i)**(1/k)``; with the phases sorted
@@ -92,12 +113,12 @@ def energy_split_bounded(
     ``mu = (total - sum_{fixed} lower) / sum_{free} a_i`` for the ``j`` with
     ``beta_j <= mu <= beta_{j+1}``. Returns ``None`` when ``sum(lower) > total``.
     """
-    a = np.abs(disp) ** (1.0 / order)
+    a = np.abs(np.asarray(disp, dtype=np.float64)) ** (1.0 / order)
     idx = np.nonzero(a > 0.0)[0]
     out = np.zeros_like(a)
     if idx.size == 0:
-        return out
-    low = lower[idx]
+        return tuple(out.tolist())
+    low = np.asarray(lower, dtype=np.float64)[idx]
     if float(low.sum()) > total * (1.0 + _KKT_RTOL):
         return None
     ranked = np.argsort(low / a[idx])
@@ -110,4 +131,4 @@ def energy_split_bounded(
         if mu >= beta[j - 1] * (1.0 - _KKT_RTOL) and (j == n or mu <= beta[j]):
             break
     out[idx] = np.maximum(low, mu * a[idx])
-    return out
+    return tuple(out.tolist())

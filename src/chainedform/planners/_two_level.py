@@ -126,8 +126,8 @@ def _phases(
 
 def _negligible_to_zero(
     disp: Sequence[float], p0: Sequence[float], pf: Sequence[float]
-) -> FloatArray:
-    """The displacements as an array, those below rounding of their own channel zeroed.
+) -> list[float]:
+    """The displacements, those below rounding of their own channel zeroed.
 
     A ``u2`` slot is compared with the sizes of ``xi2`` (start, goal and both levels); a
     ``u1`` slot with those of ``xi1`` and, through its level, of ``xi3``: a ``u1`` move too
@@ -147,7 +147,7 @@ def _negligible_to_zero(
         else:
             small = abs(d) <= NEGLIGIBLE * size1 and abs(d * level) <= NEGLIGIBLE * size3
         out.append(0.0 if small else d)
-    return np.array(out)
+    return out
 
 
 def _too_short(total: float, t_min: float) -> InfeasibleError:
@@ -157,7 +157,7 @@ def _too_short(total: float, t_min: float) -> InfeasibleError:
     )
 
 
-def _min_time(opts: SwitchingOptions, disp: FloatArray) -> FloatArray:
+def _min_time(opts: SwitchingOptions, disp: Sequence[float]) -> tuple[float, ...]:
     assert opts.max_input is not None
     return _timing.min_time_split(
         disp, STEP_INPUTS, opts.max_input, opts.peak_coefficient, opts.order
@@ -181,7 +181,7 @@ def _equal_phases(
         for seg in phases:
             peak = np.maximum(peak, seg.peak_inputs())
         if _exceeds(peak, opts.max_input):
-            need = float(np.max(_min_time(opts, np.array(choice.displacements))))
+            need = max(_min_time(opts, choice.displacements))
             raise InfeasibleError(
                 f"phase_duration={dur!r} s is too short for max_input={opts.max_input!r} "
                 f"(peaks {peak.tolist()}); the smallest phase_duration that works is {need!r} s "
@@ -220,14 +220,14 @@ def rest_part(
         if opts.objective == "peak":
             durations = _timing.peak_split(disp, total, STEP_INPUTS, opts.max_input, order)
             if opts.max_input is not None:
-                t_min = float(_min_time(opts, disp).sum())
+                t_min = _timing.sum_in_order(_min_time(opts, disp))
                 if t_min > total * (1.0 + BOUND_RTOL):
                     raise _too_short(total, t_min)
         elif opts.max_input is None:
             durations = _timing.energy_split(disp, total, order)
         else:
             choice, disp, durations = _energy_with_bounds(opts, p0, pf, choice, total)
-    return _phases(disp.tolist(), durations.tolist(), t0, opts)[0], choice
+    return _phases(disp, durations, t0, opts)[0], choice
 
 
 def _energy_with_bounds(
@@ -236,7 +236,7 @@ def _energy_with_bounds(
     pf: Sequence[float],
     choice: LevelChoice,
     total: float,
-) -> tuple[LevelChoice, FloatArray, FloatArray]:
+) -> tuple[LevelChoice, list[float], tuple[float, ...]]:
     """Energy-optimal split with ``T_i >= T_min_i``; levels: energy-optimal or time-optimal."""
     assert opts.max_input is not None
     e = -1.0 / opts.order
@@ -245,16 +245,16 @@ def _energy_with_bounds(
     if not opts.fixed_levels and w_time != (1.0, 1.0):
         # equal weights (U1 = U2 = 1) give the same levels again: no second search
         options.append(_levels(opts, p0, pf, w_time))
-    best: tuple[float, LevelChoice, FloatArray, FloatArray] | None = None
+    best: tuple[float, LevelChoice, list[float], tuple[float, ...]] | None = None
     t_min_best = math.inf
     for ch in options:
         disp = _negligible_to_zero(ch.displacements, p0, pf)
         lower = _min_time(opts, disp)
-        t_min_best = min(t_min_best, float(lower.sum()))
+        t_min_best = min(t_min_best, _timing.sum_in_order(lower))
         durations = _timing.energy_split_bounded(disp, total, lower, opts.order)
         if durations is None:
             continue
-        phases, _ = _phases(disp.tolist(), durations.tolist(), 0.0, opts)
+        phases, _ = _phases(disp, durations, 0.0, opts)
         energy = sum(seg.energy() for seg in phases)
         if best is None or energy < best[0]:
             best = (energy, ch, disp, durations)
