@@ -117,7 +117,7 @@ def _build_template(moving: int, profile: Profile, model: ChainedForm) -> _Templ
     firsts = np.cumsum([0, *(len(rows.basis) for rows in compiled)])
     table = np.zeros((len(inputs), int(firsts[-1]), n_states))
     pieces = []
-    for (piece, _), rows, first in zip(per_piece, compiled, firsts.tolist(), strict=False):
+    for (piece, _), rows, first in zip(per_piece, compiled, firsts[:-1].tolist(), strict=True):
         for k in range(len(rows.basis)):
             table[np.arange(len(inputs)), first + k, outputs] = rows.coef[k]
         pieces.append(_TemplatePiece(piece.s0, piece.s1, rows.w, rows.basis, first))
