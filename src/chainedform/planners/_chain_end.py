@@ -212,14 +212,17 @@ def end_state(
             x[2] += c * disp
         else:
             # exp(D N) on (xi2..xin): new xi_{j+2} = sum_m xi_{j+2-m} D**m / m!, m = 0..j
+            # (the term m = 0 is xi_{j+2} itself: 0.0 + value * 1.0 is value + 0.0)
             tail = x[1:]
-            taylor = [1.0]
+            taylor = []  # D**m / m!, m = 1..n-2
+            coefficient = 1.0
             for m in range(1, n_tail):
-                taylor.append(taylor[-1] * disp / m)
+                coefficient = coefficient * disp / m
+                taylor.append(coefficient)
             for j in range(1, n_tail):
-                acc = 0.0
-                for value, coefficient in zip(tail[j::-1], taylor, strict=False):  # m = 0..j
-                    acc += value * coefficient
+                acc = tail[j] + 0.0
+                for value, coefficient in zip(tail[j - 1 :: -1], taylor, strict=False):
+                    acc += value * coefficient  # m = 1..j
                 x[j + 1] = acc
         x[0] += disp
     out = np.zeros(order * length)

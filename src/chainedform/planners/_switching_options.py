@@ -68,7 +68,14 @@ class SwitchingOptions:
         return self.fixed_levels and self.objective is None and self.max_input is None
 
     def meta(self) -> dict[str, Any]:
-        """The options as plan metadata (only those that apply)."""
+        """The options as plan metadata (only those that apply): a fresh dictionary."""
+        out = dict(self._meta_items)
+        if self.max_input is not None:
+            out["max_input"] = list(self.max_input)  # a list of its own for every plan
+        return out
+
+    @cached_property
+    def _meta_items(self) -> dict[str, Any]:
         out: dict[str, Any] = {"sequence": self.sequence, "objective": self.objective}
         out["profile"] = self.profile.name
         if self.switch_value is not None:
@@ -78,7 +85,7 @@ class SwitchingOptions:
             if value is not None:
                 out[key] = value
         if self.max_input is not None:
-            out["max_input"] = list(self.max_input)
+            out["max_input"] = None  # its place among the keys
         return out
 
 

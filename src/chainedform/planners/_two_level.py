@@ -140,14 +140,15 @@ def _negligible_to_zero(
     size2 = max(abs(p0[1]), abs(pf[1]), abs(s1), abs(s2), tiny)
     size1 = max(abs(p0[0]), abs(pf[0]), abs(d1), abs(d3), tiny)
     size3 = max(abs(p0[2]), abs(pf[2]), tiny)
-    out = []
-    for moving, d, level in zip(STEP_INPUTS, disp, (0.0, s1, 0.0, s2, 0.0), strict=True):
-        if moving == 2:
-            small = abs(d) <= NEGLIGIBLE * size2
-        else:
-            small = abs(d) <= NEGLIGIBLE * size1 and abs(d * level) <= NEGLIGIBLE * size3
-        out.append(0.0 if small else d)
-    return out
+    # the slots move u2, u1, u2, u1, u2 (STEP_INPUTS); the u1 slots at the levels s1, s2
+    tiny2, tiny1, tiny3 = NEGLIGIBLE * size2, NEGLIGIBLE * size1, NEGLIGIBLE * size3
+    return [
+        0.0 if abs(d0) <= tiny2 else d0,
+        0.0 if abs(d1) <= tiny1 and abs(d1 * s1) <= tiny3 else d1,
+        0.0 if abs(d2) <= tiny2 else d2,
+        0.0 if abs(d3) <= tiny1 and abs(d3 * s2) <= tiny3 else d3,
+        0.0 if abs(disp[4]) <= tiny2 else disp[4],
+    ]
 
 
 def _too_short(total: float, t_min: float) -> InfeasibleError:
