@@ -6,7 +6,8 @@ about the same length are gathered into one window: an array of ``(problems, m)`
 times, where each problem's run is padded at its end with the times that follow (they
 belong to later steps, whose own windows are evaluated afterwards). Every window is
 then evaluated at once with per-problem parameters (no per-time gathers); the padding
-is at most a quarter of a window's points unless the window is small.
+is at most a quarter of a window's points unless the window is small. Times after a
+problem's end belong to no step (its state there is its final state drifting).
 """
 
 from __future__ import annotations
@@ -51,7 +52,7 @@ def step_windows(t: FloatArray, breakpoints: FloatArray) -> Iterator[Window]:
         Times (s), ascending along each row.
     breakpoints : ndarray, shape (N, P + 1)
         Step boundaries (s); a time belongs to the last step starting at or before
-        it (the first step takes earlier times).
+        it (the first step takes earlier times), unless it is after the end.
     """
     n, m_total = t.shape
     n_steps = breakpoints.shape[1] - 1
@@ -60,10 +61,11 @@ def step_windows(t: FloatArray, breakpoints: FloatArray) -> Iterator[Window]:
     inner = breakpoints[:, 1:-1]
     if t.strides[0] == 0:  # one grid shared by every problem
         first[:, 1:-1] = np.searchsorted(t[0], inner, side="left")
+        first[:, n_steps] = np.searchsorted(t[0], breakpoints[:, -1], side="right")
     else:
         for k in range(1, n_steps):
             first[:, k] = np.count_nonzero(t < inner[:, k - 1 : k], axis=1)
-    first[:, n_steps] = m_total
+        first[:, n_steps] = np.count_nonzero(t <= breakpoints[:, -1:], axis=1)
     counts = np.diff(first, axis=1)
     for k in range(n_steps):
         column = counts[:, k]

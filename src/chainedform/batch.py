@@ -306,15 +306,21 @@ class BatchPlan:
                 out[rows, cols] = values
             else:  # the padding lands on later steps' times, which their windows overwrite
                 np.put(items, flat, values.view(items.dtype).reshape(-1))
-        # After its own end a problem drifts with zero input (at rest it stays put).
+        # After its own end a problem drifts with zero input from its final state (at
+        # rest it stays put); the windows leave those times out.
         if np.any(t[:, -1] > bp[:, -1]):  # (rows sorted: the last time is the latest)
-            after = np.maximum(t - bp[:, -1:], 0.0)[..., None]
+            rows, cols = np.nonzero(t > bp[:, -1:])
+            flat = rows * m_total + cols
+            after = (np.take(t.reshape(-1), flat) if not shared else t[0][cols]) - bp[rows, -1]
+            z_end = z_b[rows, -1]
+            late = z_end.copy()
             n, k_order = self.model.length, self.model.order
             for d in range(k_order - 1):
                 gain = np.ones_like(after)
                 for e in range(d + 1, k_order):
                     gain = gain * after / (e - d)
-                    out[..., d * n : (d + 1) * n] += out[..., e * n : (e + 1) * n] * gain
+                    late[:, d * n : (d + 1) * n] += z_end[:, e * n : (e + 1) * n] * gain[:, None]
+            np.put(items, flat, late.view(items.dtype).reshape(-1))
         if order is not None:
             unsorted = np.empty_like(out)
             if order.ndim == 1:
