@@ -27,6 +27,7 @@ from numpy.typing import ArrayLike
 
 from . import _quasipoly as qp
 from ._flow import chain_coefficients, chain_end
+from ._real_rows import PRODUCT_SIZE
 from ._validation import FloatArray, as_float_array, positive_float
 from .model import SECOND_ORDER, ChainedForm
 from .plans import TIME_RTOL, Plan
@@ -214,11 +215,17 @@ class PolynomialBatchPlan:
                 )
                 if shared:
                     cols = np.flatnonzero(mask)
-                    target: Any = slice(int(cols[0]), int(cols[-1]) + 1)
-                    if cols.size != target.stop - target.start:
-                        target = cols
                     powers = _powers(x[cols], coef.shape[1])  # (m, M')
-                    out[rows, target] = np.matmul(powers, coef)
+                    contiguous = cols.size == cols[-1] - cols[0] + 1
+                    # times per product (each below the size at which BLAS starts threads)
+                    width = max(1, PRODUCT_SIZE // coef[0].size)
+                    for c0 in range(0, cols.size, width):
+                        part = powers[c0 : c0 + width]
+                        if contiguous:
+                            start = int(cols[0]) + c0
+                            np.matmul(part, coef, out=out[rows, start : start + part.shape[0]])
+                        else:
+                            out[rows, cols[c0 : c0 + width]] = np.matmul(part, coef)
                     continue
                 sub = mask[rows]
                 owner = np.nonzero(sub)[0]
