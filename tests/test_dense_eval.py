@@ -206,17 +206,19 @@ def test_single_input_flow_writes_into_a_strided_out() -> None:
     assert got.base is not None
     np.testing.assert_array_equal(big[:, :4, 1:8], expected)
     assert not big[:, 4].any() and not big[:, :, 0].any() and not big[:, :, 8].any()
-    # one row of local times shared by every problem (one duration)
-    shared = single_input_flow(2, disp, 1.5, cf.Sinusoid(), z0, np.linspace(0.0, 1.5, 7))
-    rows = single_input_flow(
-        2,
-        disp,
-        np.full((3, 4), 1.5),
-        cf.Sinusoid(),
-        z0,
-        np.tile(np.linspace(0.0, 1.5, 7), (3, 4, 1)),
-    )
-    np.testing.assert_allclose(shared, rows, rtol=0, atol=1e-14 * np.abs(rows).max())
+    # one row of local times shared by every problem (one duration): many times, and
+    # fewer than basis functions (evaluated another way), into a strided time axis too
+    for moving, n_times in ((2, 7), (1, 7), (1, 2)):
+        grid = np.linspace(0.0, 1.5, n_times)
+        shared = single_input_flow(moving, disp, 1.5, cf.Sinusoid(), z0, grid)
+        rows = single_input_flow(
+            moving, disp, np.full((3, 4), 1.5), cf.Sinusoid(), z0, np.tile(grid, (3, 4, 1))
+        )
+        np.testing.assert_allclose(shared, rows, rtol=0, atol=1e-14 * np.abs(rows).max())
+        big = np.zeros((3, 4, 2 * n_times, 6))
+        single_input_flow(moving, disp, 1.5, cf.Sinusoid(), z0, grid, out=big[:, :, ::2])
+        np.testing.assert_array_equal(big[:, :, ::2], shared)
+        assert not big[:, :, 1::2].any()
 
 
 @pytest.mark.parametrize("model", [cf.SECOND_ORDER, cf.ChainedForm(1, 3)], ids=str)

@@ -241,17 +241,35 @@ def single_input_flow(
         np.broadcast_to(t_safe, lead),
         np.broadcast_to(z, (*lead, n_states)),
     ).reshape(len(tpl.outputs), -1)
-    coef = _problem_coefficients(weights, tpl.table)  # (G, K, n_states)
+    n_problems = weights.shape[1]
     try:  # (G, m, n_states) rows of ``out`` itself when its strides allow
         views = np.reshape(out, (-1, m, n_states), copy=False)
         direct = True
     except ValueError:
-        views, direct = np.empty((coef.shape[0], m, n_states)), False
+        views, direct = np.empty((n_problems, m, n_states)), False
     t_flat = t_safe.reshape(-1)
     n_basis = tpl.table.shape[1]
     # points per problem in one product (of the basis and its coefficients)
     width = min(m, _POINTS_PER_CHUNK, max(1, PRODUCT_SIZE // (n_basis * n_states)))
-    if t_flat.size and t_flat.min() == t_flat.max() and _shared_rows(tau):
+    shared = bool(t_flat.size and t_flat.min() == t_flat.max() and _shared_rows(tau))
+    if shared and m <= n_basis:
+        # Every problem at the same few s: the pairs' values there, weighted per problem
+        # (one product, cheaper than per-problem coefficients for so few points).
+        s_row = tau[(0,) * (tau.ndim - 1)] / t_flat[0]
+        basis = np.empty((n_basis, m))
+        _fill_pieces(tpl, s_row, basis)
+        pairs = np.einsum("rki,kt->rti", tpl.table, basis).reshape(len(tpl.outputs), -1)
+        try:
+            rows = np.reshape(views, (n_problems, m * n_states), copy=False)
+        except ValueError:  # (a strided time axis)
+            rows, direct = np.empty((n_problems, m * n_states)), False
+            views = rows.reshape(views.shape)
+        row_products(weights.T, pairs, rows)
+        if not direct:
+            out[...] = views.reshape(out.shape)
+        return out
+    coef = _problem_coefficients(weights, tpl.table)  # (G, K, n_states)
+    if shared:
         # Every problem at the same s (one grid, one duration): the basis once for all.
         s_row = tau[(0,) * (tau.ndim - 1)] / t_flat[0]
         basis = np.empty((n_basis, width))
