@@ -41,6 +41,9 @@ __all__ = ["single_input_end", "single_input_flow"]
 
 #: Points evaluated at once by :func:`single_input_flow` (bounds its temporaries).
 _POINTS_PER_CHUNK = 1 << 15
+#: The cost of one more small matrix product, in multiply-adds (measured: a call costs
+#: about as much as a product of this size).
+_CALL_COST = 2048
 
 
 class _TemplatePiece(NamedTuple):
@@ -252,13 +255,19 @@ def single_input_flow(
     # points per problem in one product (of the basis and its coefficients)
     width = min(m, _POINTS_PER_CHUNK, max(1, PRODUCT_SIZE // (n_basis * n_states)))
     shared = bool(t_flat.size and t_flat.min() == t_flat.max() and _shared_rows(tau))
-    if shared and m <= n_basis:
+    n_pairs = len(tpl.outputs)
+    # Multiply-adds per problem: the pairs' values weighted (R m n), or the coefficients
+    # summed (R K n) and a product of their own (m K n, one call per problem).
+    few = m * n_pairs * n_states <= min(
+        n_pairs * n_basis * n_states + m * n_basis * n_states + _CALL_COST, PRODUCT_SIZE // 8
+    )
+    if shared and few:
         # Every problem at the same few s: the pairs' values there, weighted per problem
-        # (one product, cheaper than per-problem coefficients for so few points).
+        # (one product for all problems).
         s_row = tau[(0,) * (tau.ndim - 1)] / t_flat[0]
         basis = np.empty((n_basis, m))
         _fill_pieces(tpl, s_row, basis)
-        pairs = np.einsum("rki,kt->rti", tpl.table, basis).reshape(len(tpl.outputs), -1)
+        pairs = np.einsum("rki,kt->rti", tpl.table, basis).reshape(n_pairs, -1)
         try:
             rows = np.reshape(views, (n_problems, m * n_states), copy=False)
         except ValueError:  # (a strided time axis)
