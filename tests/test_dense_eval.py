@@ -191,7 +191,8 @@ def test_batch_states_with_shared_durations_equal_each_plan(
         model=model,
     )
     shared = np.linspace(0.0, float(batch.duration.max()), 73)
-    for t in (shared, shared[::-1].copy(), shared[rng.permutation(shared.size)]):
+    dense = np.linspace(0.0, float(batch.duration.max()), 1001)  # many times per step
+    for t in (shared, shared[::-1].copy(), shared[rng.permutation(shared.size)], dense):
         _states_per_plan(batch, t)
 
 
@@ -207,8 +208,8 @@ def test_single_input_flow_writes_into_a_strided_out() -> None:
     np.testing.assert_array_equal(big[:, :4, 1:8], expected)
     assert not big[:, 4].any() and not big[:, :, 0].any() and not big[:, :, 8].any()
     # one row of local times shared by every problem (one duration): many times, and
-    # fewer than basis functions (evaluated another way), into a strided time axis too
-    for moving, n_times in ((2, 7), (1, 7), (1, 2)):
+    # few (evaluated another way), into a strided time axis too
+    for moving, n_times in ((2, 300), (1, 200), (1, 7), (1, 2)):
         grid = np.linspace(0.0, 1.5, n_times)
         shared = single_input_flow(moving, disp, 1.5, cf.Sinusoid(), z0, grid)
         rows = single_input_flow(
