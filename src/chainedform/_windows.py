@@ -78,7 +78,10 @@ def step_windows(t: FloatArray, breakpoints: FloatArray) -> Iterator[Window]:
                 rows = np.arange(lo, min(lo + per_window, n))
                 start = first[rows, k]
                 aligned = bool(start.min() == start.max())
-                columns = np.minimum(start[:, None] + np.arange(width), m_total - 1)
+                if aligned:  # one row of columns for all (a broadcast view)
+                    columns = np.broadcast_to(start[0] + np.arange(width), (rows.size, width))
+                else:
+                    columns = np.minimum(start[:, None] + np.arange(width), m_total - 1)
                 yield Window(k, rows, columns, column[rows], aligned)
             continue
         # Longest runs first; a window takes the runs within _RATIO of its first, and more
