@@ -36,7 +36,7 @@ from .polynomial import PolynomialSegment
 __all__ = ["PolynomialBatchPlan"]
 
 _CHUNK = 1 << 12  # problems whose state coefficients are held at once by ``states``
-_POINTS = 1 << 13  # points whose coefficients are gathered at once by ``states``
+_POINTS = 1 << 13  # times per problem-block of ``states`` (bounds its temporaries)
 
 
 def _row_value(value: np.ndarray) -> Any:
@@ -227,18 +227,21 @@ class PolynomialBatchPlan:
                         else:
                             out[rows, cols[c0 : c0 + width]] = np.matmul(part, coef)
                     continue
-                sub = mask[rows]
-                owner = np.nonzero(sub)[0]
-                xs = x[rows][sub]
-                values = np.empty((xs.size, n_states))
-                for p0 in range(0, xs.size, _POINTS):  # Horner, point by point
-                    c = coef[owner[p0 : p0 + _POINTS]]  # (points, M', n_states)
-                    xp = xs[p0 : p0 + _POINTS, None]
-                    val = c[:, -1]
-                    for j in range(c.shape[1] - 2, -1, -1):
-                        val = val * xp + c[:, j]
-                    values[p0 : p0 + _POINTS] = val
-                out[rows][sub] = values
+                # Times per problem: the piece's polynomials at a block of every problem's
+                # times (x = 0 off the piece), kept where the time is on the piece.
+                x_rows, on_rows, out_rows = x[rows], mask[rows], out[rows]
+                width = min(x.shape[1], max(1, PRODUCT_SIZE // coef[0].size))
+                per = max(1, _POINTS // width)
+                for g0 in range(0, x_rows.shape[0], per):
+                    for c0 in range(0, x.shape[1], width):
+                        block = (slice(g0, g0 + per), slice(c0, c0 + width))
+                        on = on_rows[block]
+                        if not on.any():
+                            continue
+                        xq = np.where(on, x_rows[block], 0.0)
+                        powers = _powers(xq.reshape(-1), coef.shape[1])
+                        values = np.matmul(powers.reshape(*xq.shape, -1), coef[g0 : g0 + per])
+                        np.copyto(out_rows[block], values, where=on[..., None])
         assert self.empty is not None
         out[self.empty] = self.start[self.empty][:, None, :]
         return out
