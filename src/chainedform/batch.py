@@ -308,13 +308,17 @@ class BatchPlan:
                 np.put(items, flat, values.view(items.dtype).reshape(-1))
         # After its own end a problem drifts with zero input from its final state (at
         # rest it stays put); the windows leave those times out.
-        if np.any(t[:, -1] > bp[:, -1]):  # (rows sorted: the last time is the latest)
-            rows, cols = np.nonzero(t > bp[:, -1:])
+        ends = bp[:, -1]
+        n, k_order = self.model.length, self.model.order
+        # (rows sorted: the last time is the latest; in chunks of problems, so the
+        # temporaries stay small)
+        for lo in range(0, len(self) if np.any(t[:, -1] > ends) else 0, _CHUNK):
+            rows, cols = np.nonzero(t[lo : lo + _CHUNK] > ends[lo : lo + _CHUNK, None])
+            rows += lo
             flat = rows * m_total + cols
-            after = (np.take(t.reshape(-1), flat) if not shared else t[0][cols]) - bp[rows, -1]
+            after = (np.take(t.reshape(-1), flat) if not shared else t[0][cols]) - ends[rows]
             z_end = z_b[rows, -1]
             late = z_end.copy()
-            n, k_order = self.model.length, self.model.order
             for d in range(k_order - 1):
                 gain = np.ones_like(after)
                 for e in range(d + 1, k_order):
