@@ -24,6 +24,7 @@ from ._validation import (
     as_float_array,
     check_magnitudes,
     duration_float,
+    finite_real_list,
     magnitude_float,
     positive_float,
 )
@@ -135,6 +136,57 @@ def _batch_states(m: ChainedForm, z0: FloatArray, zf: FloatArray) -> tuple[Float
     return np.broadcast_to(a, shape), np.broadcast_to(b, shape)
 
 
+def _positions_problem(
+    cls: type[Problem], m: ChainedForm, start: list[Any], goal: list[Any]
+) -> Problem | None:
+    """One problem from two lists of ``m.length`` finite numbers (the scalar hot path).
+
+    Both states live in one read-only array (start and goal are views of it), so one
+    conversion and one pass of Python float checks serve both. ``None`` where numpy
+    refuses an entry: the general path then raises its message.
+    """
+    zeros = m._zero_derivatives
+    try:
+        both = np.array([*start, *zeros, *goal, *zeros], dtype=np.float64)
+    except (TypeError, ValueError):
+        return None
+    if both.ndim != 1:
+        return None
+    k = m.n_states
+    values = both.tolist()
+    size = max(map(abs, values))
+    both.setflags(write=False)  # views of a read-only array are read-only
+    z0, zf = both[:k], both[k:]
+    if size > MAX_MAGNITUDE:
+        check_magnitudes(z0, "start")
+        check_magnitudes(zf, "goal")
+    problem = object.__new__(cls)  # validated here: the dataclass constructor trusts
+    fields = problem.__dict__
+    fields["_size"] = size
+    fields["start"] = z0
+    fields["goal"] = zf
+    fields["_rest"] = (True, True)  # positions: zero derivatives
+    fields["_values"] = (tuple(values[:k]), tuple(values[k:]))
+    fields["model"] = m
+    return problem
+
+
+def _bounds(
+    fields: dict[str, Any],
+    z0: FloatArray,
+    zf: FloatArray,
+    total_duration: Any,
+    max_input: Any,
+    max_abs_xi2: Any,
+) -> None:
+    """Validate the bounds of a problem with boundary states ``z0``, ``zf`` into its fields."""
+    fields["total_duration"] = (
+        None if total_duration is None else duration_float(total_duration, "total_duration")
+    )
+    fields["max_input"] = None if max_input is None else input_bounds(max_input)
+    fields["max_abs_xi2"] = None if max_abs_xi2 is None else _xi2_bound(max_abs_xi2, z0, zf)
+
+
 @dataclass(frozen=True, eq=False)
 class Problem:
     """A validated planning problem.
@@ -205,6 +257,29 @@ class Problem:
             Naming the argument and what it needs.
         """
         m = SECOND_ORDER if model is None else as_model(model)
+        n = m.length
+        if (
+            type(start) is list
+            and type(goal) is list
+            and len(start) == n
+            and len(goal) == n
+            and finite_real_list(start + goal)
+        ):
+            fast = _positions_problem(cls, m, start, goal)
+            if fast is not None:
+                fields = fast.__dict__
+                if total_duration is None and max_input is None and max_abs_xi2 is None:
+                    fields["total_duration"] = fields["max_input"] = fields["max_abs_xi2"] = None
+                else:
+                    _bounds(
+                        fields,
+                        fields["start"],
+                        fields["goal"],
+                        total_duration,
+                        max_input,
+                        max_abs_xi2,
+                    )
+                return fast
         # positions as Python numbers (the scalar hot path) go to the model directly
         z0 = m.state(start, "start") if type(start) is list else _boundary(m, start, "start")
         zf = m.state(goal, "goal") if type(goal) is list else _boundary(m, goal, "goal")
@@ -217,7 +292,6 @@ class Problem:
                 check_magnitudes(z0, "start")
                 check_magnitudes(zf, "goal")
             fields["_size"] = size
-            n = m.length
             z0.setflags(write=False)
             zf.setflags(write=False)
             fields["start"] = z0
@@ -238,11 +312,7 @@ class Problem:
             else:  # a batch given as positions: full states are made on first use
                 fields.update(_positions=(z0, zf), _rest=(True, True))
         fields["model"] = m
-        fields["total_duration"] = (
-            None if total_duration is None else duration_float(total_duration, "total_duration")
-        )
-        fields["max_input"] = None if max_input is None else input_bounds(max_input)
-        fields["max_abs_xi2"] = None if max_abs_xi2 is None else _xi2_bound(max_abs_xi2, z0, zf)
+        _bounds(fields, z0, zf, total_duration, max_input, max_abs_xi2)
         return problem
 
     def __getattr__(self, name: str) -> Any:
