@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -62,6 +63,8 @@ def _state_coefficients(
     w: float,
 ) -> list[qp.Coeffs]:
     """Coefficients of every state on one piece, in the model's state order (unpadded)."""
+    if u1.shape[-1] == 1 and u2.shape[-1] == 1:
+        return [c[..., None] for c in _polynomial_states(model, z0, u1[..., 0], u2[..., 0], h)]
     n, k = model.length, model.order
     lead = z0.shape[:-1]
     coords: list[list[qp.Coeffs]] = []
@@ -82,6 +85,32 @@ def _state_coefficients(
             derivs[d] = c
         coords.append(derivs[:k])
     return [coords[i][d] for d in range(k) for i in range(n)]
+
+
+def _polynomial_states(
+    model: ChainedForm, z0: np.ndarray, u1: qp.Coeffs, u2: qp.Coeffs, h: np.ndarray
+) -> list[qp.Coeffs]:
+    """Power series ``(..., M_i)`` of every state on one piece when both inputs are
+    polynomials (``u1``, ``u2`` of shape ``(..., M)``), in the model's state order.
+
+    The same chain as the quasi-polynomial case without its frequency axis: no
+    trigonometric terms arise, so each of the ``k`` integrations is one scaled division.
+    """
+    n, k = model.length, model.order
+    start: Any  # start[j]: the start values of state j, shape (...)
+    if z0.ndim == 1 and z0.dtype.char == "d":
+        start = z0.tolist()  # Python numbers: cheaper to store one at a time
+    else:
+        start = np.moveaxis(z0, -1, 0)
+    states: list[qp.Coeffs] = [u1] * (n * k)
+    position = u1  # xi_{i-1}, the factor of the next coordinate's top derivative
+    for i in range(n):
+        top = u1 if i == 0 else u2 if i == 1 else qp.poly_multiply(position, u1)
+        for d in range(k - 1, -1, -1):
+            top = qp.poly_integrate(top, h, start[d * n + i])
+            states[d * n + i] = top
+        position = top
+    return states
 
 
 def chain_coefficients(
@@ -132,7 +161,14 @@ def chain_end(
     w: float,
 ) -> FloatArray:
     """States at the end of one piece (``x = 1``), shape ``(..., n_states)``."""
-    states = _state_coefficients(model, z0, u1, u2, np.asarray(duration, dtype=np.float64), w)
+    h = np.asarray(duration, dtype=np.float64)
+    if u1.shape[-1] == 1 and u2.shape[-1] == 1:
+        poly = _polynomial_states(model, z0, u1[..., 0], u2[..., 0], h)
+        if poly[0].ndim == 1:  # one piece: the sums as numbers, one array at the end
+            total = np.add.reduce
+            return np.array([total(c).real for c in poly])
+        return np.stack([c.sum(axis=-1).real for c in poly], axis=-1)
+    states = _state_coefficients(model, z0, u1, u2, h, w)
     return np.stack([qp.at_one(c, w) for c in states], axis=-1)
 
 

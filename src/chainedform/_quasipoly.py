@@ -33,6 +33,8 @@ __all__ = [
     "integrate",
     "multiply",
     "pad_to",
+    "poly_integrate",
+    "poly_multiply",
     "reparametrise",
     "scale",
 ]
@@ -60,8 +62,8 @@ def multiply(a: Coeffs, b: Coeffs) -> Coeffs:
     """Coefficients of the product ``f_a f_b`` (shape ``(..., Ma + Mb - 1, Fa + Fb - 1)``)."""
     ma, fa = a.shape[-2:]
     mb, fb = b.shape[-2:]
-    if fa == 1 and fb == 1 and a.ndim == 2 and b.ndim == 2:  # two polynomials
-        return np.convolve(a[:, 0], b[:, 0])[:, None]
+    if fa == 1 and fb == 1:  # two polynomials
+        return poly_multiply(a[..., 0], b[..., 0])[..., None]
     if ma * fa > mb * fb:
         a, b, ma, fa, mb, fb = b, a, mb, fb, ma, fa
     lead = np.broadcast_shapes(a.shape[:-2], b.shape[:-2])
@@ -73,6 +75,67 @@ def multiply(a: Coeffs, b: Coeffs) -> Coeffs:
             if not np.any(coef):
                 continue
             out[..., m : m + mb, f : f + fb] += coef[..., None, None] * b
+    return out
+
+
+def poly_multiply(a: Coeffs, b: Coeffs) -> Coeffs:
+    """Power series of the product of two polynomials ``a``, ``b`` of shape ``(..., M)``
+    (plain power series, no frequency axis): shape ``(..., Ma + Mb - 1)``."""
+    if a.ndim == 1 and b.ndim == 1:
+        return np.convolve(a, b)
+    ma, mb = a.shape[-1], b.shape[-1]
+    if ma > mb:
+        a, b, ma, mb = b, a, mb, ma
+    lead = np.broadcast_shapes(a.shape[:-1], b.shape[:-1])
+    out = np.zeros((*lead, ma + mb - 1), dtype=np.result_type(a.dtype, b.dtype))
+    for m in range(ma):
+        coef = a[..., m]
+        if not np.any(coef):
+            continue
+        out[..., m : m + mb] += coef[..., None] * b
+    return out
+
+
+#: ``(1, 2, 3, ...)`` as floats: the divisors of an antiderivative's power series (grown
+#: on demand; slices are read-only views).
+_DIVISORS = np.arange(1.0, 65.0)
+_DIVISORS.setflags(write=False)
+
+
+def _divisors(m: int) -> NDArray[np.float64]:
+    """``(1, 2, ..., m)`` as floats, read-only."""
+    global _DIVISORS
+    if m > _DIVISORS.size:
+        grown = np.arange(1.0, 2 * m + 1.0)
+        grown.setflags(write=False)
+        _DIVISORS = grown
+    return _DIVISORS[:m]
+
+
+def poly_integrate(c: Coeffs, factor: ArrayLike, start: ArrayLike) -> Coeffs:
+    """``start + factor * integral_0^x c``: power series ``(..., M + 1)`` of ``c`` ``(..., M)``.
+
+    ``factor`` and ``start`` (shapes ``(...)``) broadcast with ``c``'s batch; this is
+    :func:`integrate` followed by :func:`scale` and a constant term, in one pass (the
+    same operations, so the same rounding).
+    """
+    m = c.shape[-1]
+    factor = np.asarray(factor)
+    one = c.ndim == 1 and factor.ndim == 0 and type(start) is float
+    if one and c.dtype.char in "dD" and factor.dtype.char == "d":  # one polynomial
+        out = np.empty(m + 1, dtype=c.dtype)
+        tail = out[1:]
+        np.divide(c, _divisors(m), out=tail)
+        np.multiply(tail, factor, out=tail)
+        out[0] = start
+        return out
+    start = np.asarray(start)
+    lead = np.broadcast_shapes(c.shape[:-1], factor.shape, start.shape)
+    dtype = np.result_type(c.dtype, factor.dtype, start.dtype)
+    out = np.empty((*lead, m + 1), dtype=dtype)
+    np.divide(c, _divisors(m), out=out[..., 1:])
+    out[..., 1:] *= factor[..., None]
+    out[..., 0] = start
     return out
 
 
