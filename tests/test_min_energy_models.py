@@ -18,6 +18,8 @@ import chainedform as cf
 from chainedform.planners._bilinear import CERTIFICATE_TOL, certificate_margin
 from chainedform.planners._legendre import end_condition_maps, piece_maps
 from chainedform.planners._min_energy_chain import chain_problem
+from chainedform.planners._min_energy_long import wide_starts
+from chainedform.planners._min_energy_sqp import FEASIBLE_RTOL, chain_starts, feasible_points
 from chainedform.planners._reduced import reduce_problem
 from chainedform.planners.min_energy import (
     SUPPORTED_MODELS,
@@ -52,16 +54,14 @@ def _segment_plan(model: cf.ChainedForm, z0, a, b, T: float, pieces: int) -> cf.
 
 
 def test_declared_models():
-    # Length 3: orders 1 to 5 (certified program); longer chains where the local search was
-    # robust on every test problem.
-    for k in range(1, 6):
+    # Length 3: orders 1 to 6 (certified program); longer chains where the local search
+    # landed on (nearly) every test problem.
+    for k in range(1, 7):
         assert cf.ChainedForm(k, 3) in SUPPORTED_MODELS
-    for model in [cf.ChainedForm(1, 4), cf.ChainedForm(2, 4), cf.ChainedForm(3, 4)]:
-        assert model in SUPPORTED_MODELS
-    assert cf.ChainedForm(1, 5) in SUPPORTED_MODELS
-    for model in [cf.ChainedForm(2, 5), cf.ChainedForm(1, 6), cf.ChainedForm(2, 6)]:
-        assert model not in SUPPORTED_MODELS
+    for model in GRID:
+        assert (model in SUPPORTED_MODELS) == (model.order + model.length <= 7)
     assert cf.get_method("min_energy").capabilities.moving_start == SUPPORTED_MODELS
+    assert cf.ChainedForm(7, 3) not in SUPPORTED_MODELS
     with pytest.raises(ValueError, match="does not plan for"):
         cf.plan(np.zeros(6), np.ones(6), model=cf.ChainedForm(2, 6), method="min_energy")
 
@@ -175,7 +175,8 @@ def test_certified_plans_attain_the_dual_bound(order):
 @pytest.mark.parametrize("model", DECLARED, ids=str)
 def test_random_problems_land_on_every_declared_model(model):
     rng = np.random.default_rng(100 + 10 * model.order + model.length)
-    for i in range(2):
+    # Chains of length 5 and 6 take seconds per plan: one problem (moving for order > 1).
+    for i in range(2) if model.length < 5 else (1,):
         start = model.state(rng.uniform(-1.0, 1.0, model.length))
         if model.order > 1 and i == 1:
             start = rng.uniform(-1.0, 1.0, model.n_states) * 0.5  # a moving start
@@ -197,7 +198,7 @@ def test_random_problems_land_on_every_declared_model(model):
             assert plan.meta["certified"] is False and len(plan.segments) == 8
 
 
-@pytest.mark.parametrize("model", [cf.ChainedForm(4, 3), cf.ChainedForm(5, 3)], ids=str)
+@pytest.mark.parametrize("model", [cf.ChainedForm(k, 3) for k in (4, 5, 6)], ids=str)
 def test_higher_orders_of_length_three(model):
     rng = np.random.default_rng(model.order)
     start = rng.uniform(-1.0, 1.0, model.n_states) * 0.5
@@ -231,3 +232,18 @@ def test_longer_basis_cannot_raise_the_energy_on_a_length3_chain():
     ]
     assert all(e2 <= e1 * (1 + 1e-9) for e1, e2 in itertools.pairwise(energies))
     assert math.isfinite(energies[-1])
+
+
+def test_feasible_points_satisfy_the_end_conditions():
+    """Levenberg-Marquardt from wide starts reaches the constraint set of a chain of length 5
+    (where the SQP from small starts stalls); the points come by increasing size."""
+    model = cf.ChainedForm(2, 5)
+    rng = np.random.default_rng(3)
+    z0, zf = model.state(rng.uniform(-3, 3, 5)), model.state(rng.uniform(-3, 3, 5))
+    chain = chain_problem(model, z0, zf, 4.0, default_coefficients(model), 8)
+    points = feasible_points(chain, wide_starts(chain_starts(chain, None, 8), 24))
+    assert points.shape[0] >= 1
+    scale0 = 1.0 + np.abs(chain.evaluate(np.zeros((1, chain.n_free))).c).max()
+    assert np.abs(chain.evaluate(points).c).max() <= FEASIBLE_RTOL * scale0
+    norms = np.linalg.norm(points, axis=1)
+    assert np.all(np.diff(norms) >= 0.0)

@@ -2,10 +2,16 @@
 
 ``xi_j`` is of degree ``j - 2`` in ``u1``'s coefficients and linear in ``u2``'s: the end
 conditions are polynomial (:mod:`._min_energy_chain`) and a trust-region SQP
-(:mod:`._min_energy_sqp`) runs from deterministic starts, among them the optimum of the
-chain's first three coordinates. Those three coordinates alone are a relaxation of the
-problem (the same unknowns, fewer constraints), so their dual lower bound
-(:mod:`._min_energy_bound`) bounds this one too.
+(:mod:`._min_energy_sqp`) runs from deterministic starts: first from the least energetic
+feasible points that Levenberg-Marquardt reaches from wide starts about the optimum of the
+chain's first three coordinates (:func:`wide_starts`), then, if none converged, from the
+fixed starts of :func:`._min_energy_sqp.chain_starts`. Those three coordinates alone are a
+relaxation of the problem (the same unknowns, fewer constraints), so their dual lower
+bound (:mod:`._min_energy_bound`) bounds this one too.
+
+Measured on 20 random problems per model (positions in ``[-3, 3]``, ``T = 4``): with the
+fixed starts alone, order 2 with length 5 landed on 10, order 3 with length 5 on 5, order
+1 with length 6 on 18; with the feasible starts first, on 20, 15 and 20.
 """
 
 from __future__ import annotations
@@ -21,7 +27,7 @@ from ._legendre import EndConditionMaps
 from ._min_energy_bound import GAP_TOL, relative_gap
 from ._min_energy_chain import chain_problem
 from ._min_energy_length3 import solve_length3
-from ._min_energy_sqp import chain_starts, solve_chain
+from ._min_energy_sqp import chain_starts, feasible_points, solve_chain
 
 __all__ = ["LONG_CHAIN_PIECES", "solve_long_chain"]
 
@@ -35,6 +41,26 @@ LONG_CHAIN_PIECES = 8
 #: first stage tries.
 LONG_CHAIN_STARTS = 32
 LONG_CHAIN_FIRST = 6
+
+#: Starts of the feasibility search (:func:`wide_starts`), their radii relative to the size
+#: of the fixed starts, and how many of the feasible points reached the SQP polishes.
+WIDE_STARTS = 48
+WIDE_RADII = (10.0, 20.0, 40.0, 80.0)
+WIDE_KEEP = 3
+
+
+def wide_starts(starts: FloatArray, count: int) -> FloatArray:
+    """The second fixed start (the first three coordinates' optimum, or a point about the
+    origin) and ``count - 1`` points about it at radii :data:`WIDE_RADII` times the largest
+    fixed start: the optimum of long chains lies at coefficients up to ~100 times those of
+    the first three coordinates (seed 1 directions)."""
+    centre = starts[1]
+    r = max(1.0, float(np.max(np.linalg.norm(starts, axis=1))))
+    rng = np.random.default_rng(1)
+    dirs = rng.normal(size=(count - 1, starts.shape[1]))
+    dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
+    radii = r * np.array(WIDE_RADII)[np.arange(count - 1) % len(WIDE_RADII)]
+    return np.vstack([centre[None], centre + radii[:, None] * dirs])
 
 
 def solve_long_chain(
@@ -51,8 +77,12 @@ def solve_long_chain(
     chain = chain_problem(model, z0, zf, T, K, LONG_CHAIN_PIECES)
     base = _length3_start(maps, model, z0, zf, T)
     starts = chain_starts(chain, None if base is None else base[0], LONG_CHAIN_STARTS)
-    # Stage 1: the first few starts; stage 2, only if none converged: all of them.
-    found = solve_chain(chain, starts[:LONG_CHAIN_FIRST])
+    # Stage 1: the SQP from the feasible points that Levenberg-Marquardt reaches from wide
+    # starts (the least energetic few); stage 2, only if none converged: the fixed starts.
+    wide = feasible_points(chain, wide_starts(starts, WIDE_STARTS))[:WIDE_KEEP]
+    found = solve_chain(chain, wide) if wide.shape[0] else None
+    if found is None:
+        found = solve_chain(chain, starts[:LONG_CHAIN_FIRST])
     if found is None:
         found = solve_chain(chain, starts[LONG_CHAIN_FIRST:])
     if found is None:

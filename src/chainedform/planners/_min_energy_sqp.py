@@ -15,7 +15,11 @@ null space of ``J``: a local minimum).
 The least energy among the converged points is returned; nothing certifies that it is
 the global minimum. Newton's method alone (or an SQP with a line search) fails from
 most starts here: near small inputs the linearised constraints demand steps far larger
-than the region where they hold, which the trust region bounds.
+than the region where they hold, which the trust region bounds. On chains of length 5
+and 6 the optimum lies at coefficients ~100 times those of the first three coordinates'
+optimum, and from small starts even the trust-region SQP stalls at a stationary point of
+``|c|``; :func:`feasible_points` (Levenberg-Marquardt on ``|c|**2`` from wide starts)
+finds points of the constraint set first, and the SQP starts from those.
 """
 
 from __future__ import annotations
@@ -29,15 +33,30 @@ from .._validation import FloatArray
 from ._min_energy_chain import ChainProblem
 from ._min_energy_newton import solve_stacked
 
-__all__ = ["ChainResult", "chain_starts", "solve_chain"]
+__all__ = ["ChainResult", "chain_starts", "feasible_points", "solve_chain"]
 
 #: Iterations of the SQP.
 SQP_ITERATIONS = 120
+
+#: Iterations of the Levenberg-Marquardt search for feasible points (:func:`feasible_points`).
+FEASIBLE_ITERATIONS = 150
+
+#: A point is feasible for :func:`feasible_points` when ``|c|`` is below this times
+#: ``1 + max abs c(0)``; the SQP then polishes it to :data:`KKT_RTOL`.
+FEASIBLE_RTOL = 1e-8
+
+#: Iterations after which a point of :func:`feasible_points` must have lowered ``|c|**2`` by
+#: a fifth to go on.
+FEASIBLE_WINDOW = 10
 
 
 #: A point has converged when ``|c|`` and the projected gradient are below this times
 #: ``1 + max abs c(0) + |y|**2``.
 KKT_RTOL = 1e-12
+
+#: A converged point also has ``|c|`` below this times ``1 + max abs c(0)`` (the problem's
+#: size in the scaled units: a tenth of the end tolerance every plan is checked against).
+END_CONDITION_RTOL = 1e-10
 
 #: Tolerance of the second-order check (relative to the identity part of the Hessian).
 SECOND_ORDER_TOL = 1e-8
@@ -109,6 +128,66 @@ def chain_starts(problem: ChainProblem, base: ArrayLike | None, count: int = 16)
         centre = around if i % 2 == 0 else np.zeros(n)
         pts.append(centre + radii[i] * dirs[i])
     return np.array(pts)
+
+
+def feasible_points(
+    problem: ChainProblem, starts: ArrayLike, *, iterations: int = FEASIBLE_ITERATIONS
+) -> FloatArray:
+    """Points with ``c(y) = 0`` reached by Levenberg-Marquardt from every start at once.
+
+    Least-norm damped Gauss-Newton steps ``d = -J^T (J J^T + mu I)^-1 c`` on ``|c|**2``
+    (``mu`` relative to the trace of ``J J^T``; divided by 3 after a decrease, multiplied by
+    4 after a refusal). Feasibility alone is the easy half of the problem: from starts of the
+    size the end conditions call for, it reaches the constraint set where the SQP, started
+    at the origin or at small coefficients, stalls at a stationary point of ``|c|`` (near
+    small inputs the chain's coordinates respond only at high order in the coefficients).
+
+    Returns
+    -------
+    ndarray, shape (F, n)
+        The feasible points (``|c|`` below :data:`FEASIBLE_RTOL` times ``1 + max abs c(0)``),
+        by increasing ``|y|``; possibly none.
+    """
+    y = np.array(starts, dtype=np.float64)
+    S, n = y.shape
+    tol = FEASIBLE_RTOL * (1.0 + float(np.max(np.abs(problem.evaluate(np.zeros((1, n))).c))))
+    mu = np.ones(S)
+    vals = problem.evaluate(y, 1)
+    c, J = vals.c, vals.J
+    assert J is not None
+    m = c.shape[1]
+    f = np.sum(c * c, axis=1)
+    eye = np.eye(m)
+    live = np.ones(S, dtype=bool)
+    earlier = f.copy()
+    with np.errstate(all="ignore"):
+        for it in range(iterations):
+            if it % FEASIBLE_WINDOW == FEASIBLE_WINDOW - 1:
+                # A point whose |c|**2 fell by less than a fifth in the window has stalled (at
+                # a stationary point of |c|**2 away from the constraint set).
+                live &= f < 0.8 * earlier
+                earlier = f.copy()
+            run = np.flatnonzero(live & np.isfinite(f) & (f > tol * tol))
+            if run.size == 0:
+                break
+            Jr, cr = J[run], c[run]
+            Jt = np.swapaxes(Jr, 1, 2)
+            JJ = Jr @ Jt
+            damp = mu[run] * np.trace(JJ, axis1=1, axis2=2) / m
+            d = -(Jt @ _solve(JJ + damp[:, None, None] * eye, cr)[:, :, None])[:, :, 0]
+            trial = y[run] + d
+            ft = np.sum(problem.evaluate(trial, 0).c ** 2, axis=1)
+            good = np.isfinite(ft) & (ft < f[run])
+            y[run[good]] = trial[good]
+            mu[run] = np.clip(np.where(good, mu[run] / 3.0, mu[run] * 4.0), 1e-12, 1e6)
+            if good.any():
+                moved = run[good]
+                vals = problem.evaluate(y[moved], 1)
+                assert vals.J is not None
+                c[moved], J[moved], f[moved] = vals.c, vals.J, np.sum(vals.c**2, axis=1)
+    ok = np.isfinite(f) & (f <= tol * tol)
+    out = y[ok]
+    return np.asarray(out[np.argsort(np.sum(out * out, axis=1))], dtype=np.float64)
 
 
 def _radius_root(weights: FloatArray, shifts: FloatArray, radius: FloatArray) -> FloatArray:
@@ -198,10 +277,12 @@ def solve_chain(
     ``W = I + sum lam_i H(c_i)`` of the Lagrangian; takes the composite step of
     :func:`_steps`; and accepts it by the ratio of actual to predicted reduction of the
     merit ``|y|**2 / 2 + rho |c|``, with a second-order correction (a least-norm
-    restoration step) when a step near feasibility is refused. Near a local minimum the
+    restoration step) of every refused step; ``rho`` is ``2 |lam| + 1`` (exact for the
+    ``l2`` merit). Near a local minimum the
     steps are Newton steps on the KKT system: quadratic convergence. A point has
     converged when ``|c|`` and the projected gradient are below :data:`KKT_RTOL` times
-    ``1 + max abs c(0) + |y|**2``, or stalled below ``1e4`` times that (rounding).
+    ``1 + max abs c(0) + |y|**2``, or stalled below ``1e4`` times that (rounding), and
+    ``|c|`` is below :data:`END_CONDITION_RTOL` times ``1 + max abs c(0)``.
 
     Returns
     -------
@@ -212,7 +293,6 @@ def solve_chain(
     S, n = y.shape
     scale0 = 1.0 + float(np.max(np.abs(problem.evaluate(np.zeros((1, n))).c)))
     radius = np.maximum(1.0, np.sqrt(np.sum(y * y, axis=1)))
-    rho = np.ones(S)
     best_res = np.full(S, np.inf)
     active = np.ones(S, dtype=bool)
     found: list[tuple[float, FloatArray, FloatArray, float, bool]] = []
@@ -236,7 +316,11 @@ def solve_chain(
             tol = KKT_RTOL * (scale0 + yy)
             stalled = (res <= 1e4 * tol) & (res >= 0.5 * best_res[idx])
             best_res[idx] = np.minimum(best_res[idx], res)
-            done = (res <= tol) | stalled
+            # The end conditions themselves must hold to the planner's end tolerance (the
+            # gradient part of ``tol`` grows with ``|y|**2``, which alone let a stalled point
+            # with a visible end error through on large coefficients).
+            feasible = np.abs(c).max(axis=1) <= END_CONDITION_RTOL * scale0
+            done = ((res <= tol) | stalled) & feasible
             for pos in np.flatnonzero(done):
                 found.append(
                     (
@@ -256,9 +340,11 @@ def solve_chain(
             lin = np.sqrt(np.sum((c + (J @ d[:, :, None])[:, :, 0]) ** 2, axis=1))
             quad = np.sum(yi * d, axis=1) + 0.5 * np.sum(d * (W @ d[:, :, None])[:, :, 0], 1)
             drop = cn - lin
-            need = np.where(drop > 1e-14 * (1.0 + cn), quad / np.maximum(0.5 * drop, 1e-300), 0.0)
-            rho[idx] = np.maximum(rho[idx], need + 1.0)
-            r = rho[idx]
+            # The l2 merit is exact for rho > |lam|: the penalty follows the multipliers. The
+            # usual monotone rule (rho >= quad / (drop / 2)) let rho grow ~1e4 times past
+            # |lam| on long chains, after which every tangential step of useful length was
+            # refused for the constraints' curvature and the trust region collapsed.
+            r = 2.0 * np.sqrt(np.sum(li[go] * li[go], axis=1)) + 1.0
             pred = -quad + r * drop
             trial = yi + d
             ct = problem.evaluate(trial, 0).c
@@ -266,8 +352,8 @@ def solve_chain(
             phi = 0.5 * np.sum(trial * trial, axis=1) + r * np.sqrt(np.sum(ct * ct, axis=1))
             ratio = (phi0 - phi) / np.maximum(pred, 1e-300)
             good = np.isfinite(ratio) & (ratio >= 0.1)
-            # Second-order correction near feasibility (the Maratos effect).
-            soc = ~good & (cn <= 1e-3 * scale0)
+            # Second-order correction of every refused step (the Maratos effect).
+            soc = ~good
             if soc.any():
                 Js = J[soc]
                 Jts = np.swapaxes(Js, 1, 2)

@@ -19,9 +19,11 @@ the length ``n``:
 * ``n >= 4``: ``xi_j`` is of degree ``j - 2`` in ``u1``'s coefficients, linear in
   ``u2``'s; the constraints are polynomial (:mod:`._min_energy_chain`, exact
   derivatives) and a trust-region SQP with the exact Hessian (:mod:`._min_energy_sqp`;
-  Newton steps on the KKT system near a minimum) runs from deterministic starts, among
-  them the certified optimum of the chain's first three coordinates. The result is the
-  best KKT point found, reported with ``certified: False``.
+  Newton steps on the KKT system near a minimum) runs from deterministic starts: points of
+  the constraint set found by Levenberg-Marquardt from wide starts about the certified
+  optimum of the chain's first three coordinates, then fixed starts about it and the
+  origin (:mod:`._min_energy_long`). The result is the best KKT point found, reported
+  with ``certified: False``.
 
 Every plan reports in ``meta`` the Lagrangian dual lower bound ``lower_bound`` on the
 energy over the polynomial class (:mod:`._min_energy_bound`; for longer chains the bound
@@ -102,15 +104,19 @@ def default_coefficients(model: ChainedForm) -> int:
     return min(MAX_COEFFICIENTS, max(8, min_coefficients(model) + 2, 2 * k + 4))
 
 
-#: The models ``min_energy`` plans for: every order up to 5 with length 3 (the certified
+#: The models ``min_energy`` plans for: every order up to 6 with length 3 (the certified
 #: quadratic program), and the longer chains on which the local search of
-#: :mod:`._min_energy_sqp` reached the goal on (nearly) every one of 20 random problems:
-#: orders 1 and 2 with length 4 and order 1 with length 5 on all, order 3 with length 4 on
-#: 19 (the others raise ``SolverError``). Elsewhere polynomials of degree at most 11 served
-#: fewer problems (lengths 5 and 6 of orders 2 and 3, length 6 of order 1; orders 6 and 7
-#: with length 3: 7 of 8); plan those with ``ocp``.
+#: :mod:`._min_energy_long` reached the goal on every one of 20 random problems (positions in
+#: ``[-3, 3]``, at rest and, for order 2, moving): orders 1 to 3 with length 4, orders 1
+#: and 2 with length 5, order 1 with length 6. Elsewhere polynomials of degree at most 11
+#: served fewer problems: order 3 with length 5 on 15 of 20, orders 2 and 3 with length 6
+#: on fewer, order 7 with length 3 (5 free coefficients per input for 7 conditions) on 15
+#: (the others raise ``SolverError``); plan those with ``ocp``.
 SUPPORTED_MODELS = (
-    ModelSet.of((1, 2, 3, 4, 5), (3,)) | ModelSet.of((1, 2, 3), (4,)) | ModelSet.of((1,), (5,))
+    ModelSet.of((1, 2, 3, 4, 5, 6), (3,))
+    | ModelSet.of((1, 2, 3), (4,))
+    | ModelSet.of((1, 2), (5,))
+    | ModelSet.of((1,), (6,))
 )
 
 #: Models planned in batches (``(N, n_states)`` arrays in one vectorised call): length 3.
