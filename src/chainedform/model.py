@@ -94,9 +94,8 @@ class ChainedForm:
         n = self.length
         if (type(value) is list or type(value) is tuple) and len(value) == n and not at_rest:
             # Positions from Python numbers: the scalar planning path.
-            zeros = self._zero_derivatives
-            if zeros and finite_real_list(value):
-                return np.array([*value, *zeros], dtype=np.float64)
+            if finite_real_list(value):
+                return np.array([*value, *self._zero_derivatives], dtype=np.float64)
         arr = as_float_array(value, name)
         if arr.ndim == 1 and not at_rest:  # one state: the scalar planning path
             if arr.shape[0] == self.n_states:

@@ -82,6 +82,8 @@ def _at_rest(z: FloatArray, length: int) -> bool:
     return not z[..., length:].any()
 
 
+_FLOAT64 = np.dtype(np.float64)
+
 #: Smallest problem scale (squares and powers of smaller scales leave floating point).
 SCALE_FLOOR = 1e-150
 #: Problems per chunk of :meth:`Problem.row_scales`.
@@ -258,14 +260,20 @@ class Problem:
         """
         m = SECOND_ORDER if model is None else as_model(model)
         n = m.length
+        # float positions as arrays: Python lists of the same numbers take the same path
+        a, b = start, goal  # the arguments as given stay for the messages of the general path
+        if type(a) is np.ndarray and a.dtype is _FLOAT64 and a.shape == (n,):
+            a = a.tolist()
+        if type(b) is np.ndarray and b.dtype is _FLOAT64 and b.shape == (n,):
+            b = b.tolist()
         if (
-            type(start) is list
-            and type(goal) is list
-            and len(start) == n
-            and len(goal) == n
-            and finite_real_list(start + goal)
+            type(a) is list
+            and type(b) is list
+            and len(a) == n
+            and len(b) == n
+            and finite_real_list(a + b)
         ):
-            fast = _positions_problem(cls, m, start, goal)
+            fast = _positions_problem(cls, m, a, b)
             if fast is not None:
                 fields = fast.__dict__
                 if total_duration is None and max_input is None and max_abs_xi2 is None:

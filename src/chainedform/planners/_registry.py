@@ -280,9 +280,10 @@ def _others(names: tuple[str, ...]) -> str:
 
 
 def _check(spec: PlannerSpec, problem: Problem) -> None:
-    if problem.start_at_rest and problem.goal_at_rest and not problem.is_batch:
-        if (spec.name, problem.model) in _SUPPORTED:  # checked before: a set lookup
-            return
+    rest = problem._rest  # the fields behind start_at_rest, goal_at_rest and is_batch
+    simple = rest[0] and rest[1] and problem._values is not None
+    if simple and (spec.name, problem.model) in _SUPPORTED:  # checked before: a set lookup
+        return
     caps = spec.capabilities
     model = problem.model
     if model not in caps.models:
@@ -309,7 +310,7 @@ def _check(spec: PlannerSpec, problem: Problem) -> None:
             f"{model}; give the {model.length} positions only, or use a method that accepts "
             f"moving starts: {_others(methods_supporting(model, moving_start=True))}"
         )
-    if problem.start_at_rest and problem.goal_at_rest and not problem.is_batch:
+    if simple:
         _SUPPORTED.add((spec.name, model))
 
 
