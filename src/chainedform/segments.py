@@ -166,6 +166,10 @@ class SegmentBase:
         return tuple(p.offset for p in self.input_pieces()[1:])
 
 
+#: ``object.__new__`` without the attribute lookup (planning builds up to ~20 phases a call).
+_new = object.__new__
+
+
 def _real(name: str, value: object) -> float:
     if isinstance(value, bool):
         raise TypeError(f"Phase.{name} must be a real number, got {value!r}")
@@ -263,7 +267,7 @@ class Phase(SegmentBase):
         The caller guarantees ``moving in (1, 2)``, finite floats, ``duration > 0`` and a
         profile that supports ``order``. Planning builds several phases per call.
         """
-        phase = object.__new__(cls)
+        phase = _new(cls)
         fields = phase.__dict__  # item stores: cheaper than update() with keywords
         fields["input"] = moving
         fields["start"] = start
