@@ -280,10 +280,9 @@ def abs_max(c: Coeffs, w: float) -> float:
         if m > _COMPANION_MAX:
             return _abs_max_bracketed(poly[:, None], 0.0, _chebyshev_grid(4 * m + 16))
         if m > 2:
-            roots = np.polynomial.polynomial.polyroots(np.polynomial.polynomial.polyder(poly))
-            candidates.extend(
-                float(r.real) for r in roots if abs(r.imag) < 1e-9 and 0.0 < r.real < 1.0
-            )
+            roots = _poly_roots(poly[1:] * _divisors(m - 1))  # the roots of f'
+            real = roots.real[(np.abs(roots.imag) < 1e-9) & (roots.real > 0.0) & (roots.real < 1.0)]
+            candidates.extend(real.tolist())
     elif m == 1 and w > 0.0:
         half = (f - 1) // 2
         if f > _COMPANION_MAX:
@@ -305,6 +304,25 @@ def abs_max(c: Coeffs, w: float) -> float:
     else:
         raise ValueError("abs_max needs a polynomial or a pure trigonometric sum")
     return float(np.max(np.abs(evaluate(c, w, np.array(candidates)))))
+
+
+def _poly_roots(c: NDArray[np.float64]) -> NDArray[Any]:
+    """Complex roots of the power series ``c`` (shape ``(M,)``, trailing zeros ignored).
+
+    The eigenvalues of the companion matrix that ``numpy.polynomial.polynomial.polyroots``
+    uses, without its generic conversions.
+    """
+    nonzero = np.flatnonzero(c)
+    if nonzero.size == 0 or nonzero[-1] == 0:
+        return np.zeros(0, dtype=np.complex128)
+    c = c[: nonzero[-1] + 1]
+    n = c.size - 1
+    if n == 1:
+        return np.array([-c[0] / c[1]], dtype=np.complex128)
+    comp = np.zeros((n, n))
+    comp.reshape(-1)[n :: n + 1] = 1.0
+    comp[:, -1] -= c[:-1] / c[-1]
+    return np.asarray(np.linalg.eigvals(comp), dtype=np.complex128)
 
 
 def _chebyshev_grid(n: int) -> NDArray[np.float64]:

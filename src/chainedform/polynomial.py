@@ -25,7 +25,7 @@ import numpy as np
 
 from . import _quasipoly as qp
 from ._equality import fields_equal, fields_hash
-from ._flow import InputPiece
+from ._flow import InputPiece, pieces_energy
 from ._validation import FloatArray, as_float_array, finite_float, positive_float
 from .errors import PlanFormatError
 from .model import ChainedForm
@@ -65,6 +65,23 @@ class PolynomialSegment(SegmentBase):
             c.setflags(write=False)
             object.__setattr__(self, name, c)
 
+    @classmethod
+    def _trusted(
+        cls, start: float, duration: float, u1: FloatArray, u2: FloatArray
+    ) -> PolynomialSegment:
+        """Build without validation, for planners whose numbers are already checked.
+
+        ``start`` and ``duration > 0`` must be finite Python floats, ``u1`` and ``u2``
+        non-empty, finite, read-only 1-D float64 arrays that nobody writes to.
+        """
+        seg = object.__new__(cls)
+        fields = seg.__dict__  # item stores: a frozen dataclass refuses attribute stores
+        fields["start"] = start
+        fields["duration"] = duration
+        fields["u1"] = u1
+        fields["u2"] = u2
+        return seg
+
     def __eq__(self, other: object) -> bool:
         # The coefficient arrays compare by shape and value (dataclass equality cannot).
         return fields_equal(self, other)
@@ -88,9 +105,21 @@ class PolynomialSegment(SegmentBase):
         """One piece: both inputs as polynomials in ``s``."""
         return self._pieces
 
+    @cached_property
+    def _peaks(self) -> tuple[float, float]:
+        return qp.abs_max(self.u1[:, None], 0.0), qp.abs_max(self.u2[:, None], 0.0)
+
     def peak_inputs(self) -> FloatArray:
         """Exact ``(max abs(u1), max abs(u2))`` over the segment, shape ``(2,)``."""
-        return np.array([qp.abs_max(self.u1[:, None], 0.0), qp.abs_max(self.u2[:, None], 0.0)])
+        return np.array(self._peaks)
+
+    @cached_property
+    def _energy(self) -> float:
+        return pieces_energy(self._pieces)
+
+    def energy(self) -> float:
+        """Exact ``integral (u1**2 + u2**2) dtau`` over the segment."""
+        return self._energy
 
     def shifted(self, start: float) -> PolynomialSegment:
         return PolynomialSegment(start, self.duration, self.u1, self.u2)

@@ -17,6 +17,7 @@ duration 0): it stays at its start state and its inputs are zero.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -54,7 +55,17 @@ def row_plan(
     """The plan of one problem: ``P`` pieces of ``piece_duration`` s with coefficients
     ``u1``, ``u2`` of shape (P, M) (used by :class:`PolynomialBatchPlan` and by the scalar
     planner, so that both build the same plan)."""
-    h = piece_duration
+    h = float(piece_duration)
+    a = np.array(u1, dtype=np.float64)  # private copies: the rows are the segments' inputs
+    b = np.array(u2, dtype=np.float64)
+    if a.ndim == 2 and a.shape[1] and b.ndim == 2 and b.shape[1] and math.isfinite(h) and h > 0:
+        if np.isfinite(a).all() and np.isfinite(b).all():
+            a.setflags(write=False)
+            b.setflags(write=False)
+            trusted = PolynomialSegment._trusted
+            segments = tuple(trusted(q * h, h, a[q], b[q]) for q in range(a.shape[0]))
+            return Plan._trusted(np.array(start, dtype=np.float64), segments, meta, model)
+    # Numbers the segments refuse: their own checks raise the readable error.
     segments = tuple(PolynomialSegment(q * h, h, u1[q], u2[q]) for q in range(u1.shape[0]))
     return Plan._trusted(np.array(start, dtype=np.float64), segments, meta, model)
 
