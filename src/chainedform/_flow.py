@@ -268,11 +268,20 @@ def pieces_energy(pieces: Sequence[InputPiece]) -> float:
     total = 0.0
     for piece in pieces:
         for u in (piece.u1, piece.u2):
-            if np.any(u):
+            if not u.any():
+                continue
+            if u.ndim == 2 and u.shape[1] == 1:  # a polynomial: no frequency axis
+                p = u[:, 0]
+                square = qp.poly_integrate(qp.poly_multiply(p, p), _ONE, 0.0)
+                total += piece.duration * float(np.add.reduce(square).real)
+            else:
                 total += piece.duration * float(
                     qp.at_one(qp.integrate(qp.multiply(u, u), piece.w), piece.w)
                 )
     return total
+
+
+_ONE = np.ones(())
 
 
 def pieces_peaks(pieces: Sequence[InputPiece]) -> FloatArray:
