@@ -4,14 +4,15 @@
 conditions are polynomial (:mod:`._min_energy_chain`) and a trust-region SQP
 (:mod:`._min_energy_sqp`) runs from deterministic starts: first from the least energetic
 feasible points that Levenberg-Marquardt reaches from wide starts about the optimum of the
-chain's first three coordinates (:func:`wide_starts`), then, if none converged, from the
-fixed starts of :func:`._min_energy_sqp.chain_starts`. Those three coordinates alone are a
-relaxation of the problem (the same unknowns, fewer constraints), so their dual lower
-bound (:mod:`._min_energy_bound`) bounds this one too.
+chain's first three coordinates (:func:`wide_starts`) together with the first fixed starts
+of :func:`._min_energy_sqp.chain_starts`, then, if none converged, from the other fixed
+starts. Those three coordinates alone are a relaxation of the problem (the same unknowns,
+fewer constraints), so their dual lower bound (:mod:`._min_energy_bound`) bounds this one
+too.
 
 Measured on 20 random problems per model (positions in ``[-3, 3]``, ``T = 4``): with the
 fixed starts alone, order 2 with length 5 landed on 10, order 3 with length 5 on 5, order
-1 with length 6 on 18; with the feasible starts first, on 20, 15 and 20.
+1 with length 6 on 18; with the feasible starts added, on 20, 15 and 20.
 """
 
 from __future__ import annotations
@@ -78,11 +79,11 @@ def solve_long_chain(
     base = _length3_start(maps, model, z0, zf, T)
     starts = chain_starts(chain, None if base is None else base[0], LONG_CHAIN_STARTS)
     # Stage 1: the SQP from the feasible points that Levenberg-Marquardt reaches from wide
-    # starts (the least energetic few); stage 2, only if none converged: the fixed starts.
+    # starts (the least energetic few) and from the first fixed starts, together (either
+    # alone ends, on some problems, in a minimum of twice the energy of the other's);
+    # stage 2, only if none converged: the other fixed starts.
     wide = feasible_points(chain, wide_starts(starts, WIDE_STARTS))[:WIDE_KEEP]
-    found = solve_chain(chain, wide) if wide.shape[0] else None
-    if found is None:
-        found = solve_chain(chain, starts[:LONG_CHAIN_FIRST])
+    found = solve_chain(chain, np.vstack([wide, starts[:LONG_CHAIN_FIRST]]))
     if found is None:
         found = solve_chain(chain, starts[LONG_CHAIN_FIRST:])
     if found is None:
