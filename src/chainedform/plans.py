@@ -147,7 +147,8 @@ class Plan:
         nobody else holds, and every phase must have the model's order.
         """
         plan = object.__new__(cls)
-        start.setflags(write=False)
+        if start.flags.writeable:  # a problem's own start is read-only already
+            start.setflags(write=False)
         fields = plan.__dict__  # item stores: cheaper than update() with keywords
         fields["start"] = start
         fields["segments"] = segments

@@ -88,6 +88,18 @@ _FLOAT64 = np.dtype(np.float64)
 SCALE_FLOOR = 1e-150
 #: Problems per chunk of :meth:`Problem.row_scales`.
 _ROW_CHUNK = 1 << 13
+#: ``(length, components) -> ((i, w_i, 1 / w_i), ...)`` for the components of weight >= 2.
+_WEIGHTS: dict[tuple[int, int], tuple[tuple[int, int, float], ...]] = {}
+
+
+def _weighted(n: int, size: int) -> tuple[tuple[int, int, float], ...]:
+    """The first ``size`` components of a chain of length ``n`` whose dilation weight
+    ``w_i`` is 2 or more, with ``w_i`` and ``1 / w_i`` (see :attr:`Problem.scale`)."""
+    out = _WEIGHTS.get((n, size))
+    if out is None:
+        out = tuple((i, i % n, 1.0 / (i % n)) for i in range(2, size) if i % n >= 2)
+        _WEIGHTS[(n, size)] = out
+    return out
 
 
 def _xi2_bound(value: Any, z0: FloatArray, zf: FloatArray) -> float:
@@ -154,7 +166,7 @@ def _positions_problem(
         return None
     if both.ndim != 1:
         return None
-    k = m.n_states
+    k = len(both) >> 1  # m.n_states: the two states have the same size
     values = both.tolist()
     size = max(map(abs, values))
     both.setflags(write=False)  # views of a read-only array are read-only
@@ -414,13 +426,13 @@ class Problem:
                 cached = float(self.row_scales().max(initial=SCALE_FLOOR))
             else:  # one problem: Python floats (the scalar planning path)
                 cached = max(self.__dict__["_size"], SCALE_FLOOR)
+                v0, v1 = values
                 n = self.model.length
-                for i in range(2, len(values[0])) if n > 2 else ():
-                    w = i % n
-                    if w >= 2:
-                        c = max(abs(values[0][i]), abs(values[1][i]))
-                        if c > cached**w:
-                            cached = c ** (1.0 / w)
+                rest = self._rest  # zero derivatives weigh nothing: positions suffice
+                for i, w, power in _weighted(n, n if rest[0] and rest[1] else len(v0)):
+                    c = max(abs(v0[i]), abs(v1[i]))
+                    if c > cached**w:
+                        cached = c**power
             self.__dict__["_scale"] = cached
         return cached
 

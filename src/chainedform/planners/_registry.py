@@ -96,6 +96,10 @@ _BUILTIN_MODULES = ("holonomy", "min_energy", "min_time", "murray_sastry", "ocp"
 _builtins_loaded = False
 #: (method, model) pairs that passed the capability checks for one problem at rest.
 _SUPPORTED: set[tuple[str, ChainedForm]] = set()
+#: The same pairs by the model's identity, for the models planned with (a model's hash is
+#: computed field by field in Python); it holds the model, so its ``id`` stays its own.
+_SUPPORTED_IDS: dict[tuple[str, int], ChainedForm] = {}
+_MAX_SUPPORTED_IDS = 64
 
 
 def _load_builtins() -> None:
@@ -282,10 +286,14 @@ def _others(names: tuple[str, ...]) -> str:
 def _check(spec: PlannerSpec, problem: Problem) -> None:
     rest = problem._rest  # the fields behind start_at_rest, goal_at_rest and is_batch
     simple = rest[0] and rest[1] and problem._values is not None
-    if simple and (spec.name, problem.model) in _SUPPORTED:  # checked before: a set lookup
-        return
-    caps = spec.capabilities
     model = problem.model
+    if simple:  # checked before: a dictionary or set lookup
+        if _SUPPORTED_IDS.get((spec.name, id(model))) is model:
+            return
+        if (spec.name, model) in _SUPPORTED:
+            _remember(spec.name, model)
+            return
+    caps = spec.capabilities
     if model not in caps.models:
         raise ValueError(
             f"method {spec.name!r} does not plan for {model} (it supports "
@@ -312,6 +320,12 @@ def _check(spec: PlannerSpec, problem: Problem) -> None:
         )
     if simple:
         _SUPPORTED.add((spec.name, model))
+        _remember(spec.name, model)
+
+
+def _remember(name: str, model: ChainedForm) -> None:
+    if len(_SUPPORTED_IDS) < _MAX_SUPPORTED_IDS:
+        _SUPPORTED_IDS[(name, id(model))] = model
 
 
 @overload

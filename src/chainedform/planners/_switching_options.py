@@ -132,13 +132,31 @@ def resolve_options(
     ValueError, TypeError
         Naming the option, what is wrong and how to fix it.
     """
+    order = problem.model.order
+    if (
+        sequence == "paper"
+        and objective is None
+        and switch_value is None
+        and phase_duration is None
+        and type(profile) is str
+        and profile == "sinusoid"
+        and problem.total_duration is None
+        and problem.max_input is None
+        and problem.max_abs_xi2 is None
+    ):  # the paper's defaults, the common call: one dictionary lookup
+        opts = _DEFAULTS.get(order)
+        if opts is None:
+            opts = _resolve("paper", None, "sinusoid", None, None, order, None, None, None)
+            if len(_DEFAULTS) < 64:
+                _DEFAULTS[order] = opts
+        return opts
     args = (
         sequence,
         objective,
         profile,
         switch_value,
         phase_duration,
-        problem.model.order,
+        order,
         problem.total_duration,
         problem.max_input,
         problem.max_abs_xi2,
@@ -227,3 +245,5 @@ def _resolve(
 
 # typed: True and 1, or 1 and 1.0, are different options (a bool is refused)
 _remembered = lru_cache(maxsize=256, typed=True)(_resolve)
+#: The resolved paper defaults, by chain order.
+_DEFAULTS: dict[int, SwitchingOptions] = {}

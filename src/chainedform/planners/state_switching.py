@@ -187,17 +187,19 @@ def solve_state_switching(
         switch_value=switch_value,
         phase_duration=phase_duration,
     )
-    if problem.is_batch:
+    values = problem._values  # None for a batch (Problem.is_batch)
+    if values is None:
         return _batch(problem, opts, sequence=sequence, objective=objective)
     z0 = problem.start  # read-only, so the plan may share it
-    start, goal = problem.values
+    start, goal = values
     if start == goal:
         _check_xi2(opts, abs(start[1]))
         empty = Plan._trusted(z0, (), _meta(opts, goal), problem.model)
         empty._record_status(status(0.0, 0.0))
         return empty
     scale = problem.scale
-    if opts.sequence == "paper" and not problem.start_at_rest:
+    at_rest = problem._rest[0]  # Problem.start_at_rest
+    if opts.sequence == "paper" and not at_rest:
         raise NotAtRestError(
             f"start must be at rest (velocities zero) for the paper's sequence, got derivatives "
             f"{list(start[3:])}; give the 3 positions only: the paper's sequence plans between "
@@ -206,7 +208,7 @@ def solve_state_switching(
         )
     x2, g2 = start[1], goal[1]
     try:
-        first, cond = _planned(problem, opts, start, goal, scale)
+        first, cond = _planned(problem, opts, start, goal, scale, at_rest)
         if not cond > ACCURATE_RTOL:
             return first
         reason = (
@@ -221,7 +223,7 @@ def solve_state_switching(
     best, best_cond = first, cond
     for other in _better_conditioned(opts, x2, g2, scale, switch_value):
         try:
-            candidate, cond = _planned(problem, other, start, goal, scale)
+            candidate, cond = _planned(problem, other, start, goal, scale, at_rest)
         except (SolverError, InfeasibleError):
             continue
         if cond < best_cond:
@@ -239,22 +241,23 @@ def _planned(
     start: Sequence[float],
     goal: Sequence[float],
     scale: float,
+    at_rest: bool,
 ) -> tuple[Plan, float]:
     """Plan with ``opts``, checked: the exact end is the goal and every bound holds.
 
-    Returns the plan and its :func:`._switching_check.level_conditioning`.
+    ``at_rest`` is ``problem.start_at_rest``. Returns the plan and its
+    :func:`._switching_check.level_conditioning`.
     """
     z0 = problem.start
-    planned = plan_segments(
-        opts, z0, goal[:3], moving=not problem.start_at_rest, positions=start[:3]
-    )
+    pf = goal[:3]
+    planned = plan_segments(opts, z0, pf, moving=not at_rest, positions=start[:3])
     meta = _meta(opts, goal)
     if not opts.is_paper_default:
         meta["levels"] = [planned.levels.s1, planned.levels.s2]
         if opts.sequence == "paper":
             meta["switch_value"] = planned.levels.s1
     result = Plan._trusted(z0, planned.segments, meta, problem.model)
-    verified, moved = _check(result, planned, opts, goal, scale)
+    verified, moved = _check(result, planned, opts, pf, scale)
     result._record_status(verified)
     return result, level_conditioning(moved, start[1], goal[1], scale)
 
@@ -306,17 +309,16 @@ def _check(
     result: Plan,
     planned: PlannedSegments,
     opts: SwitchingOptions,
-    goal: Sequence[float],
+    pf: Sequence[float],
     scale: float,
 ) -> tuple[dict[str, Any], float]:
-    """The plan reaches the goal and keeps every bound (rounding slack only), or raises.
+    """The plan reaches the goal positions ``pf`` and keeps every bound (rounding slack
+    only), or raises.
 
     Returns the plan's status (:func:`._verify.status`) and how far its ``u1`` phases move
     ``xi1`` (:func:`._switching_check.rest_to_rest_end`).
     """
-    error, relative, top, moved = check_landing(
-        planned.rest_start, planned.rest_phases, goal[:3], scale
-    )
+    error, relative, top, moved = check_landing(planned.rest_start, planned.rest_phases, pf, scale)
     if opts.max_abs_xi2 is None and opts.max_input is None:
         return status(error, relative), moved
     margins: dict[str, Any] = {}
