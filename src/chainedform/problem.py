@@ -167,7 +167,7 @@ def _positions_problem(
     if both.ndim != 1:
         return None
     k = len(both) >> 1  # m.n_states: the two states have the same size
-    values = both.tolist()
+    values = tuple(both.tolist())
     size = max(map(abs, values))
     both.setflags(write=False)  # views of a read-only array are read-only
     z0, zf = both[:k], both[k:]
@@ -180,7 +180,7 @@ def _positions_problem(
     fields["start"] = z0
     fields["goal"] = zf
     fields["_rest"] = (True, True)  # positions: zero derivatives
-    fields["_values"] = (tuple(values[:k]), tuple(values[k:]))
+    fields["_values"] = (values[:k], values[k:])
     fields["model"] = m
     return problem
 
