@@ -7,7 +7,9 @@ sequences of :mod:`._chain_sequences` are derived from (see ``docs/chained_seque
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from functools import lru_cache
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -192,41 +194,56 @@ def end_state(
     positions); ``t`` and ``rho`` are the duration and the duration ratio.
     """
     length = len(x)
-    four = length == 4 and order in (2, 3)
-    k_res = velocity_residue_coefficient(order, profile) if four else 0.0
-    q_pos = position_shift_coefficient(order, profile) if four else 0.0
+    out = np.zeros(order * length)
+    if not (length == 4 and order in (2, 3)):
+        x[:] = _shift_map(length)(x, steps)
+        out[:length] = x
+        return out
+    k_res = velocity_residue_coefficient(order, profile)
+    q_pos = position_shift_coefficient(order, profile)
     w = 0.0
-    n_tail = length - 1
     for inp, disp in steps:
         if inp == 2:
             x[1] += disp
-            if four:
-                x[3] += rho * w
+            x[3] += rho * w
             continue
         if inp != 1:
             raise ValueError(f"moving_input must be 1 or 2, got {inp!r}")
         c = x[1]
-        if four:
-            x[3] += x[2] * disp + q_pos * c * disp * disp + w
-            w -= k_res * c * disp * disp
-            x[2] += c * disp
-        else:
-            # exp(D N) on (xi2..xin): new xi_{j+2} = sum_m xi_{j+2-m} D**m / m!, m = 0..j
-            # (the term m = 0 is xi_{j+2} itself: 0.0 + value * 1.0 is value + 0.0)
-            tail = x[1:]
-            taylor = []  # D**m / m!, m = 1..n-2
-            coefficient = 1.0
-            for m in range(1, n_tail):
-                coefficient = coefficient * disp / m
-                taylor.append(coefficient)
-            for j in range(1, n_tail):
-                acc = tail[j] + 0.0
-                for value, coefficient in zip(tail[j - 1 :: -1], taylor, strict=False):
-                    acc += value * coefficient  # m = 1..j
-                x[j + 1] = acc
+        x[3] += x[2] * disp + q_pos * c * disp * disp + w
+        w -= k_res * c * disp * disp
+        x[2] += c * disp
         x[0] += disp
-    out = np.zeros(order * length)
     out[:length] = x
-    if four:
-        out[length + 3] = w / t
+    out[length + 3] = w / t
     return out
+
+
+@lru_cache(maxsize=32)
+def _shift_map(length: int) -> Callable[[list[float], Sequence[Step]], list[float]]:
+    """The end map of steps on ``(xi1..xin)`` when a ``u1`` phase acts by ``exp(D N)``.
+
+    A ``u1`` phase moving ``xi1`` by ``D`` sets ``xi_j`` to
+    ``xi_j + 0.0 + sum_{m=1}^{j-2} xi_{j-m} D**m / m!`` (the old values, summed in the
+    order of ``m``; ``D**m / m!`` built as ``(D**(m-1) / (m-1)!) * D / m``); a ``u2``
+    phase adds its displacement to ``xi2``. The map is compiled once per length as
+    straight-line code on local floats: for a few multiply-adds per coordinate the
+    loop bookkeeping, not the arithmetic, is what a loop would spend its time on.
+    """
+    names = [f"x{j}" for j in range(length)]
+    lines = [f"    {', '.join(names)}, = x", "    for inp, d in steps:"]
+    lines += ["        if inp == 2:", "            x1 += d", "            continue"]
+    lines += ["        if inp != 1:", "            raise ValueError(", _BAD_INPUT, "            )"]
+    for m in range(2, length - 1):
+        lines.append(f"        t{m} = {'d' if m == 2 else f't{m - 1}'} * d / {m}")
+    for j in range(length - 1, 1, -1):  # highest first: each sum reads the old values
+        terms = [f"x{j - m} * {'d' if m == 1 else f't{m}'}" for m in range(1, j)]
+        lines.append(f"        x{j} = x{j} + 0.0 + {' + '.join(terms)}")
+    lines += ["        x0 += d", f"    return [{', '.join(names)}]"]
+    source = "def shift_map(x, steps):\n" + "\n".join(lines) + "\n"
+    scope: dict[str, Any] = {}
+    exec(compile(source, f"<chain end map, length {length}>", "exec"), scope)
+    return cast("Callable[[list[float], Sequence[Step]], list[float]]", scope["shift_map"])
+
+
+_BAD_INPUT = '                f"moving_input must be 1 or 2, got {inp!r}"'
