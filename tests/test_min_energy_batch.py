@@ -56,8 +56,13 @@ def test_batch_equals_the_scalar_plans_on_the_paper_model():
         # A start that converges at the tolerance's edge may count in one run and not in the
         # other (rounding of the stacked arithmetic); the chosen point is the same.
         assert abs(plan.meta["n_converged"] - scalar.meta["n_converged"]) <= 2
+        assert plan.meta["n_coefficients"] == scalar.meta["n_coefficients"]
         for s1, s2 in zip(plan.segments, scalar.segments, strict=True):
-            assert _rel(s1.u1, s2.u1) <= 1e-12 and _rel(s1.u2, s2.u2) <= 1e-12
+            # The batch's inputs share its largest basis: beyond the scalar plan's degree
+            # its coefficients are exactly zero (the same polynomial).
+            M = len(s2.u1)
+            assert not np.any(s1.u1[M:]) and not np.any(s1.u2[M:])
+            assert _rel(s1.u1[:M], s2.u1) <= 1e-12 and _rel(s1.u2[:M], s2.u2) <= 1e-12
     assert batch[1].segments == () and batch.duration[1] == 0.0
 
 

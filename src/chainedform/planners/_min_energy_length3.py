@@ -49,7 +49,15 @@ from ._min_energy_newton import (
 )
 from ._reduced import ReducedBatch, _quadratic_part, reduce_batch
 
-__all__ = ["CERTIFY_ITERATIONS", "SEARCH_ITERATIONS", "Length3Solution", "solve_length3"]
+__all__ = [
+    "BASIS_GAIN_RTOL",
+    "CERTIFY_ITERATIONS",
+    "SEARCH_ITERATIONS",
+    "Length3Solution",
+    "basis_gain",
+    "refine_basis",
+    "solve_length3",
+]
 
 #: Newton iterations of stage 1 (origin and dual-direction starts, stopped at a certified
 #: minimum): on the benchmark problems nearly every certificate found within 15 comes
@@ -66,6 +74,13 @@ CERTIFY_RTOL = 1e-9
 
 #: Stage 2 and 3 tolerance (relative KKT residual).
 SEARCH_RTOL = 1e-12
+
+#: The default basis grows by two functions per input while one Newton step in the larger
+#: basis, from the optimum padded with zeros, predicts a relative energy gain above this
+#: (:func:`basis_gain`; on the benchmark problems the true gain is 1.00 to 1.15 times the
+#: prediction, and the largest gain left, 2.3e-4, keeps the energy within 1.001 of the
+#: continuous optimum with a margin of four).
+BASIS_GAIN_RTOL = 2e-4
 
 #: Dual-angle starts on the boundary and 2 % inside and outside it: when ``f`` is small but
 #: not zero the optimum sits just off the boundary, where Newton from the boundary itself
@@ -312,3 +327,111 @@ def _polished_certified(
     tol = 1e-12 * (1.0 + np.abs(kappa).max(axis=1) + np.square(yp).sum(axis=1))
     mp = margins(Q, lp)
     return yp, lp, res, mp, np.asarray((res <= tol) & (mp >= -CERTIFICATE_TOL))
+
+
+def _padded(y: FloatArray, m: int, grow: int) -> FloatArray:
+    """Free coefficients ``(a_free, b_free)`` (S, 2 m) with ``grow`` zeros after each half."""
+    S = y.shape[0]
+    out = np.zeros((S, 2 * (m + grow)))
+    out[:, :m] = y[:, :m]
+    out[:, m + grow : 2 * m + grow] = y[:, m:]
+    return out
+
+
+def basis_gain(
+    big: ReducedBatch, y: FloatArray, lam: FloatArray, objective: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """The padded optimum in the larger basis and the relative energy gain one Newton step
+    from it predicts.
+
+    The bases are nested: the optimum ``y`` (S, 2 m) of the smaller basis, padded with zeros
+    (the same inputs), satisfies the constraints of the larger one, and its stationarity
+    residual ``r = y + sum lam_i (Q_i y + f_i)`` vanishes but in the new coefficients. The
+    Lagrangian changes by ``2 r.d + d^T H d`` along ``d``, so one step lowers the energy by
+    about ``r^T H^-1 r``, here ``|r|**2`` (``H`` is near the identity on the new
+    coefficients, whose functions are nearly orthogonal to the constraints' products).
+
+    Parameters
+    ----------
+    big : ReducedBatch
+        The ``S`` problems reduced in the larger basis.
+    y, lam : ndarray, shapes (S, 2 m), (S, k)
+        Optimum and multipliers in the smaller basis.
+    objective : ndarray, shape (S,)
+        Its objective ``|y|**2 + offset``.
+
+    Returns
+    -------
+    y_padded : ndarray, shape (S, big.n_free)
+    gain : ndarray, shape (S,)
+        ``|r|**2 / objective``.
+    """
+    m = y.shape[1] // 2
+    grow = big.n_free // 2 - m
+    yp = _padded(y, m, grow)
+    W = np.einsum("kab,sb->ska", big.Q, yp) + big.f
+    r = yp + (lam[:, None, :] @ W)[:, 0]
+    with np.errstate(all="ignore"):
+        gain = np.where(objective > 0.0, np.square(r).sum(axis=1) / objective, 0.0)
+    return yp, np.asarray(gain, dtype=np.float64)
+
+
+def refine_basis(
+    sol: Length3Solution,
+    z0: ArrayLike,
+    zf: ArrayLike,
+    duration: ArrayLike,
+    big_maps: EndConditionMaps,
+) -> tuple[np.ndarray, Length3Solution | None]:
+    """The problems of ``sol`` whose optimum the larger basis ``big_maps``
+    lowers by more than :data:`BASIS_GAIN_RTOL` (:func:`basis_gain`), solved there.
+
+    Newton's method runs in the larger basis from each such padded optimum (the same inputs,
+    so already feasible) with its multipliers; a problem is refined where it converges to a
+    lower energy, polished, and its certificate and dual bound are those of the larger basis.
+
+    Returns
+    -------
+    index : ndarray of int
+        Problems of ``sol`` refined (possibly none).
+    solution : Length3Solution or None
+        Their solutions in the larger basis (``None`` when none is refined).
+    """
+    z0 = np.atleast_2d(np.asarray(z0, dtype=np.float64))
+    zf = np.atleast_2d(np.asarray(zf, dtype=np.float64))
+    T = np.broadcast_to(np.asarray(duration, dtype=np.float64), (z0.shape[0],))
+    none = np.zeros(0, dtype=np.intp)
+    ok = np.flatnonzero(sol.ok)
+    if not ok.size:
+        return none, None
+    big = reduce_batch(big_maps, z0[ok], zf[ok], T[ok])
+    yp, gain = basis_gain(big, sol.y[ok], sol.lam[ok], sol.objective[ok])
+    want = np.flatnonzero(gain > BASIS_GAIN_RTOL)
+    if not want.size:
+        return none, None
+    idx = ok[want]
+    R = want.size
+    Q, f, kappa = big.Q, big.f[want], big.kappa[want]
+    out = newton_rows(
+        Q, f, kappa, np.arange(R), sol.lam[idx], yp[want], max_iter=SEARCH_ITERATIONS,
+        rtol=SEARCH_RTOL, certify=False, n_problems=R,
+    )  # fmt: skip
+    y, lam, residual = polish_rows(Q, f, kappa, out.y, out.lam)
+    offset = big.offset[want]
+    objective = np.square(y).sum(axis=1) + offset
+    better = (out.status == CONVERGED) & (objective < sol.objective[idx])
+    if not better.any():
+        return none, None
+    keep = np.flatnonzero(better)
+    idx = idx[keep]
+    sub = ReducedBatch(
+        Q, f[keep], kappa[keep], offset[keep], big.a_fixed[want][keep], big.b_fixed[want][keep]
+    )
+    y, lam, residual, objective = y[keep], lam[keep], residual[keep], objective[keep]
+    margin = margins(Q, lam)
+    good = np.ones(keep.size, dtype=bool)
+    lower = np.minimum(dual_bound(big_maps, sub, y, lam, margin, good), objective)
+    return idx, Length3Solution(
+        sub, good, y, lam, objective, residual, margin, lower, sol.stage[idx],
+        sol.n_starts[idx] + 1, sol.n_converged[idx] + 1,
+    )  # fmt: skip

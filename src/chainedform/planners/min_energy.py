@@ -25,6 +25,12 @@ the length ``n``:
   origin (:mod:`._min_energy_long`). The result is the best KKT point found, reported
   with ``certified: False``.
 
+Without ``n_coefficients`` the basis of chains of length 3 adapts: where one Newton step
+in a basis of two more functions per input, from the optimum padded with zeros (the same
+inputs), predicts a relative energy gain above ``BASIS_GAIN_RTOL`` (2e-4), Newton's method
+goes on in that basis from there, up to :data:`MAX_COEFFICIENTS`; ``meta["n_coefficients"]``
+is the basis used, and the bound and certificate below are those of that basis.
+
 Every plan reports in ``meta`` the Lagrangian dual lower bound ``lower_bound`` on the
 energy over the polynomial class (:mod:`._min_energy_bound`; for longer chains the bound
 of their first three coordinates, a relaxation), the relative ``gap`` to it and
@@ -56,7 +62,7 @@ from ..problem import Problem
 from ._capabilities import Capabilities, ModelSet
 from ._legendre import end_condition_maps, piece_maps
 from ._min_energy_bound import GAP_TOL, relative_gap
-from ._min_energy_length3 import Length3Solution, solve_length3
+from ._min_energy_length3 import Length3Solution, refine_basis, solve_length3
 from ._min_energy_long import LONG_CHAIN_PIECES, solve_long_chain
 from ._registry import plan as _plan
 from ._registry import register_planner
@@ -211,6 +217,32 @@ def _length3_columns(sol: Length3Solution, T: float, k: int) -> dict[str, np.nda
     }
 
 
+#: Basis functions added per input at each refinement of the default basis.
+BASIS_STEP = 2
+
+
+def _refinements(
+    sol: Length3Solution, z0: FloatArray, zf: FloatArray, T: float, K: int, k: int
+) -> list[tuple[int, np.ndarray, Length3Solution]]:
+    """The default basis adapted: ``(K', index, solution)`` for every larger basis some
+    problems of ``sol`` moved to (nested: each ``index`` a subset of the previous one).
+
+    Problems whose optimum one Newton step in the basis of ``BASIS_STEP`` more functions per
+    input would lower by more than ``BASIS_GAIN_RTOL`` (relative) are solved there, from
+    their padded optimum, and so on up to :data:`MAX_COEFFICIENTS`.
+    """
+    out: list[tuple[int, np.ndarray, Length3Solution]] = []
+    index = np.arange(z0.shape[0])
+    while K + BASIS_STEP <= MAX_COEFFICIENTS:
+        K += BASIS_STEP
+        moved, new = refine_basis(sol, z0[index], zf[index], T, end_condition_maps(K, k))
+        if new is None:
+            break
+        index, sol = index[moved], new
+        out.append((K, index, sol))
+    return out
+
+
 def _fail_message(model: ChainedForm, z0: FloatArray, zf: FloatArray, T: float, K: int) -> str:
     return (
         f"min_energy: Newton's method on the KKT system converged from no start on {model} "
@@ -221,17 +253,23 @@ def _fail_message(model: ChainedForm, z0: FloatArray, zf: FloatArray, T: float, 
 
 def solve(problem: Problem, *, n_coefficients: Any = None) -> Plan | PolynomialBatchPlan:
     """Plan ``problem`` (validated by :func:`chainedform.plan`); see :func:`min_energy`."""
+    K = _n_coefficients(n_coefficients, problem.model)
+    return _solve(problem, K, n_coefficients is None)
+
+
+def _solve(problem: Problem, K: int, adaptive: bool) -> Plan | PolynomialBatchPlan:
+    """:func:`solve` in the basis of ``K`` functions per input, grown on chains of length 3
+    where it costs energy if ``adaptive`` (the default basis)."""
     model = problem.model
-    K = _n_coefficients(n_coefficients, model)
     T = DEFAULT_DURATION if problem.total_duration is None else problem.total_duration
     if problem.is_batch:
-        return _solve_batch(problem, K, T)
+        return _solve_batch(problem, K, T, adaptive)
     z0, zf = problem.start, problem.goal
     if problem.is_trivial:
         return Plan._trusted(np.array(z0, dtype=np.float64), (), _empty_meta(zf, T, K), model)
     rho = problem.scale
     if not 1.0 / SCALE_RANGE <= rho <= SCALE_RANGE:
-        return _rescaled(problem, rho, K)
+        return _rescaled(problem, rho, K, adaptive)
     k = model.order
     maps = end_condition_maps(K, k)
     P = _pieces(model)
@@ -241,6 +279,10 @@ def solve(problem: Problem, *, n_coefficients: Any = None) -> Plan | PolynomialB
         sol = solve_length3(maps, z0[None], zf[None], T)
         if not sol.ok[0]:
             raise SolverError(_fail_message(model, z0, zf, T, K))
+        grown = _refinements(sol, z0[None], zf[None], T, K, k) if adaptive else []
+        if grown:
+            K, _, sol = grown[-1]
+            meta["n_coefficients"] = K
         cols = _length3_columns(sol, T, k)
         a, b = sol.reduced.coefficients(sol.y)
         for key, value in cols.items():
@@ -258,7 +300,7 @@ def solve(problem: Problem, *, n_coefficients: Any = None) -> Plan | PolynomialB
     return plan
 
 
-def _rescaled(problem: Problem, rho: float, K: int) -> Plan:
+def _rescaled(problem: Problem, rho: float, K: int, adaptive: bool) -> Plan:
     """Plan a problem far from unit size through the chain's dilation.
 
     ``xi1, xi2 -> xi1 / rho, xi2 / rho`` and ``xi_j -> xi_j / rho**(j - 1)`` (every
@@ -274,7 +316,7 @@ def _rescaled(problem: Problem, rho: float, K: int) -> Plan:
         model=problem.model,
         total_duration=problem.total_duration,
     )
-    unit = solve(scaled, n_coefficients=K)
+    unit = _solve(scaled, K, adaptive)
     assert isinstance(unit, Plan)
     segments = tuple(
         PolynomialSegment(seg.start, seg.duration, seg.u1 * rho, seg.u2 * rho)  # type: ignore[attr-defined]
@@ -292,8 +334,18 @@ def _rescaled(problem: Problem, rho: float, K: int) -> Plan:
     return Plan._trusted(np.array(problem.start, dtype=np.float64), segments, meta, problem.model)
 
 
-def _solve_batch(problem: Problem, K: int, T: float) -> PolynomialBatchPlan:
-    """``N`` problems of a chain of length 3 at once; ``batch[i]`` equals the scalar plan."""
+def _rows(values: np.ndarray) -> np.ndarray:
+    """The rows of ``values`` (S, K) as an array of ``S`` lists (rows of different lengths)."""
+    out = np.empty(values.shape[0], dtype=object)
+    for i, row in enumerate(values):
+        out[i] = row.tolist()
+    return out
+
+
+def _solve_batch(problem: Problem, K: int, T: float, adaptive: bool) -> PolynomialBatchPlan:
+    """``N`` problems of a chain of length 3 at once; ``batch[i]`` equals the scalar plan
+    (where the default basis grew for some problems, the others' inputs carry zero
+    coefficients up to the batch's largest basis)."""
     model = problem.model
     k = model.order
     z0, zf = np.asarray(problem.start), np.asarray(problem.goal)
@@ -313,17 +365,34 @@ def _solve_batch(problem: Problem, K: int, T: float) -> PolynomialBatchPlan:
         )
     cols_run = _length3_columns(sol, T, k)
     a_run, b_run = sol.reduced.coefficients(sol.y)
+    meta = {"method": "min_energy", "total_duration": T, "n_coefficients": K}
+    grown = _refinements(sol, z0[run], zf[run], T, K, k) if adaptive else []
+    K_top = grown[-1][0] if grown else K
+    a_run = np.pad(a_run, ((0, 0), (0, K_top - K)))
+    b_run = np.pad(b_run, ((0, 0), (0, K_top - K)))
+    if grown:
+        # Per problem: the basis used, and the Legendre coefficients in it.
+        n_coef = np.full(run.size, K)
+        for key in ("legendre_u1", "legendre_u2"):
+            cols_run[key] = _rows(cols_run[key])
+        for K_g, index, sol_g in grown:
+            n_coef[index] = K_g
+            for key, value in _length3_columns(sol_g, T, k).items():
+                cols_run[key][index] = _rows(value) if key.startswith("legendre") else value
+            a_g, b_g = sol_g.reduced.coefficients(sol_g.y)
+            a_run[index, :K_g], b_run[index, :K_g] = a_g, b_g
+        cols_run["n_coefficients"] = n_coef
+        del meta["n_coefficients"]
     cols: dict[str, np.ndarray] = {}
     for key, value in cols_run.items():
         full = np.zeros((N, *value.shape[1:]), dtype=value.dtype)
         full[run] = value
         cols[key] = full
     cols["goal"] = zf
-    a = np.zeros((N, K))
-    b = np.zeros((N, K))
+    a = np.zeros((N, K_top))
+    b = np.zeros((N, K_top))
     a[run], b[run] = a_run, b_run
-    u1, u2 = _piece_coefficients(a, b, T, K, P, k)
-    meta = {"method": "min_energy", "total_duration": T, "n_coefficients": K}
+    u1, u2 = _piece_coefficients(a, b, T, K_top, P, k)
     empty_meta = _empty_meta(zf[0], T, K)
     del empty_meta["goal"]
     batch = PolynomialBatchPlan(
@@ -362,7 +431,9 @@ def min_energy(
     n_coefficients : int, optional
         Basis size ``K`` per input (degree ``K - 1``), from :func:`min_coefficients` (4
         for the paper's chain) to 12; default :func:`default_coefficients` (8 for the
-        paper's chain). Larger ``K`` can only lower the optimal energy.
+        paper's chain), grown by two at a time on chains of length 3 while that lowers the
+        energy by more than 2e-4 relative (``meta["n_coefficients"]`` is the basis used).
+        Larger ``K`` can only lower the optimal energy.
 
     Returns
     -------
@@ -383,7 +454,8 @@ def min_energy(
 
     PolynomialBatchPlan
         For ``(N, n_states)`` arrays of a chain of length 3: all ``N`` plans, planned in
-        one vectorised call; ``batch[i]`` is the plan of problem ``i``.
+        one vectorised call; ``batch[i]`` is the plan of problem ``i`` (its inputs carry
+        zero coefficients up to the largest basis of the batch).
 
     Raises
     ------
