@@ -25,7 +25,7 @@ from numpy.typing import ArrayLike
 
 from ._equality import fields_equal
 from ._validation import FloatArray, as_float_array
-from ._windows import step_windows
+from ._windows import drift_after_end, fill_steps
 from .model import SECOND_ORDER, ChainedForm
 from .plans import TIME_RTOL, Plan
 from .profiles import Profile
@@ -261,70 +261,23 @@ class BatchPlan:
                 t = np.take_along_axis(t, order, axis=1)
         elif not shared:
             t = np.ascontiguousarray(t)
-        m_total = t.shape[1]
-        # each state as one item of 8 * n_states bytes: a flat np.put moves whole states
-        items = out.view(np.dtype((np.void, out.itemsize * out.shape[-1]))).reshape(-1)
-        bp = self.breakpoints
         z_b = self.boundary_states
-        dur = self.step_durations
-        for win in step_windows(t, bp):
-            k = win.step
-            rows: Any = win.problems
-            target = None
-            starts, lengths = bp[rows, k], dur[rows, k]
-            if win.aligned:
-                cols: Any = slice(int(win.columns[0, 0]), int(win.columns[0, -1]) + 1)
-                if rows[-1] - rows[0] + 1 == rows.size:  # consecutive problems: a view
-                    rows = slice(int(rows[0]), int(rows[-1]) + 1)
-                    target = out[rows, cols]
-                same = shared and starts.min() == starts.max() and lengths.min() == lengths.max()
-                if same:  # one row of local times for every problem of the window
-                    tau = np.minimum(t[0, cols] - starts[0], lengths[0])
-                else:
-                    tau = np.minimum(t[rows, cols] - starts[:, None], lengths[:, None])
-            else:  # (flat indices: cheaper than indexing two axes)
-                flat = (rows[:, None] * m_total + win.columns).reshape(-1)
-                times = (
-                    t[0][win.columns]
-                    if shared
-                    else np.take(t.reshape(-1), flat).reshape(rows.size, -1)
-                )
-                tau = np.minimum(times - starts[:, None], lengths[:, None])
-            values = single_input_flow(
-                self.moving[k],
-                self.displacements[rows, k],
+        moving, disp, profiles, model = self.moving, self.displacements, self.profiles, self.model
+
+        def flow(k: int, rows: Any, lengths: FloatArray, tau: FloatArray, target: Any) -> Any:
+            return single_input_flow(
+                moving[k],
+                disp[rows, k],
                 lengths,
-                self.profiles[k],
+                profiles[k],
                 z_b[rows, k],
                 tau,
-                model=self.model,
+                model=model,
                 out=target,
             )
-            if target is not None:
-                continue
-            if win.aligned:
-                out[rows, cols] = values
-            else:  # the padding lands on later steps' times, which their windows overwrite
-                np.put(items, flat, values.view(items.dtype).reshape(-1))
-        # After its own end a problem drifts with zero input from its final state (at
-        # rest it stays put); the windows leave those times out.
-        ends = bp[:, -1]
-        n, k_order = self.model.length, self.model.order
-        # (rows sorted: the last time is the latest; in chunks of problems, so the
-        # temporaries stay small)
-        for lo in range(0, len(self) if np.any(t[:, -1] > ends) else 0, _CHUNK):
-            rows, cols = np.nonzero(t[lo : lo + _CHUNK] > ends[lo : lo + _CHUNK, None])
-            rows += lo
-            flat = rows * m_total + cols
-            after = (np.take(t.reshape(-1), flat) if not shared else t[0][cols]) - ends[rows]
-            z_end = z_b[rows, -1]
-            late = z_end.copy()
-            for d in range(k_order - 1):
-                gain = np.ones_like(after)
-                for e in range(d + 1, k_order):
-                    gain = gain * after / (e - d)
-                    late[:, d * n : (d + 1) * n] += z_end[:, e * n : (e + 1) * n] * gain[:, None]
-            np.put(items, flat, late.view(items.dtype).reshape(-1))
+
+        fill_steps(out, t, shared, self.breakpoints, self.step_durations, flow)
+        drift_after_end(out, t, shared, self.breakpoints[:, -1], z_b[:, -1], model)
         if order is not None:
             unsorted = np.empty_like(out)
             if order.ndim == 1:

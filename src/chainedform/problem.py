@@ -11,24 +11,14 @@ state, broadcast against the other).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ._validation import (
-    MAX_MAGNITUDE,
-    FloatArray,
-    as_float_array,
-    check_magnitudes,
-    duration_float,
-    finite_real_list,
-    magnitude_float,
-    positive_float,
-)
-from .errors import InfeasibleError
+from ._boundary import at_rest, bound_fields, input_bounds, positions_fields, state_fields
+from ._validation import FloatArray, finite_real_list
 from .model import SECOND_ORDER, ChainedForm
 
 __all__ = ["PROBLEM_OPTIONS", "SCALE_FLOOR", "Problem", "as_model", "input_bounds"]
@@ -49,39 +39,6 @@ def as_model(model: ChainedForm | None) -> ChainedForm:
     return model
 
 
-def _input_bound(value: Any, name: str) -> float:
-    u = positive_float(value, name)
-    return magnitude_float(u, name)
-
-
-def input_bounds(value: Any, name: str = "max_input") -> tuple[float, float]:
-    """Validate input bounds: one positive number for both inputs, or a pair ``(U1, U2)``."""
-    if isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool):
-        u = _input_bound(value, name)
-        return (u, u)
-    if isinstance(value, (str, bytes)) or not isinstance(value, (Sequence, np.ndarray)):
-        raise TypeError(
-            f"{name} must be a pair (U1, U2) of positive numbers, got {type(value).__name__} "
-            f"{value!r}"
-        )
-    if len(value) != 2:
-        raise ValueError(f"{name} must be a pair (U1, U2), got {len(value)} numbers: {value!r}")
-    out = []
-    for i, item in enumerate(value):
-        label = f"{name}[{i}] (U{i + 1})"
-        try:
-            out.append(_input_bound(item, label))
-        except TypeError as exc:
-            raise ValueError(str(exc)) from None
-    return (out[0], out[1])
-
-
-def _at_rest(z: FloatArray, length: int) -> bool:
-    if z.ndim == 1:  # a handful of numbers (the scalar planning path): Python is faster
-        return not any(z[length:].tolist())
-    return not z[..., length:].any()
-
-
 _FLOAT64 = np.dtype(np.float64)
 
 #: Smallest problem scale (squares and powers of smaller scales leave floating point).
@@ -100,105 +57,6 @@ def _weighted(n: int, size: int) -> tuple[tuple[int, int, float], ...]:
         out = tuple((i, i % n, 1.0 / (i % n)) for i in range(2, size) if i % n >= 2)
         _WEIGHTS[(n, size)] = out
     return out
-
-
-def _xi2_bound(value: Any, z0: FloatArray, zf: FloatArray) -> float:
-    """``max_abs_xi2``, which the start and the goal must already keep."""
-    bound = magnitude_float(positive_float(value, "max_abs_xi2"), "max_abs_xi2")
-    need = max(float(np.max(np.abs(z0[..., 1]))), float(np.max(np.abs(zf[..., 1]))))
-    if need > bound:
-        raise InfeasibleError(
-            f"max_abs_xi2={bound!r} is broken by the start or the goal already (abs(xi2) = "
-            f"{need!r} there); the smallest bound that works is max_abs_xi2={need!r}"
-        )
-    return bound
-
-
-def _boundary(m: ChainedForm, value: ArrayLike, name: str) -> FloatArray:
-    """A validated state; a batch of positions ``(N, length)`` stays positions."""
-    if isinstance(value, np.ndarray) and value.ndim == 2 and value.shape[1] == m.length:
-        if m.length != m.n_states:
-            return as_float_array(value, name)
-    return m.state(value, name)
-
-
-def _batch_states(m: ChainedForm, z0: FloatArray, zf: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Start and goal of a batch, broadcast to one shape ``(N, n_states)`` or ``(N, length)``.
-
-    Positions stay positions only when both are given as positions.
-    """
-    for name, z in (("start", z0), ("goal", zf)):
-        if z.ndim > 2:
-            raise ValueError(
-                f"{name} must be one state or a batch of shape (N, {m.n_states}), got "
-                f"shape {z.shape}"
-            )
-    if z0.shape[-1] != zf.shape[-1]:  # one of them positions: drop zero derivatives, or add
-        n = m.length
-        if _at_rest(z0, n) and _at_rest(zf, n):
-            z0, zf = z0[..., :n], zf[..., :n]
-        else:
-            z0, zf = m.state(z0, "start"), m.state(zf, "goal")
-    a, b = np.atleast_2d(z0), np.atleast_2d(zf)
-    if a.shape[0] != b.shape[0] and 1 not in (a.shape[0], b.shape[0]):
-        raise ValueError(
-            f"start and goal batches differ in size: {a.shape[0]} and {b.shape[0]}; give one "
-            "state, or N states, for each"
-        )
-    # One state against N is a broadcast view (no copy): the problem's arrays are read-only.
-    shape = (max(a.shape[0], b.shape[0]), a.shape[1])
-    return np.broadcast_to(a, shape), np.broadcast_to(b, shape)
-
-
-def _positions_problem(
-    cls: type[Problem], m: ChainedForm, start: list[Any], goal: list[Any]
-) -> Problem | None:
-    """One problem from two lists of ``m.length`` finite numbers (the scalar hot path).
-
-    Both states live in one read-only array (start and goal are views of it), so one
-    conversion and one pass of Python float checks serve both. ``None`` where numpy
-    refuses an entry: the general path then raises its message.
-    """
-    zeros = m._zero_derivatives
-    try:
-        both = np.array([*start, *zeros, *goal, *zeros], dtype=np.float64)
-    except (TypeError, ValueError):
-        return None
-    if both.ndim != 1:
-        return None
-    k = len(both) >> 1  # m.n_states: the two states have the same size
-    values = tuple(both.tolist())
-    size = max(map(abs, values))
-    both.setflags(write=False)  # views of a read-only array are read-only
-    z0, zf = both[:k], both[k:]
-    if size > MAX_MAGNITUDE:
-        check_magnitudes(z0, "start")
-        check_magnitudes(zf, "goal")
-    problem = object.__new__(cls)  # validated here: the dataclass constructor trusts
-    fields = problem.__dict__
-    fields["_size"] = size
-    fields["start"] = z0
-    fields["goal"] = zf
-    fields["_rest"] = (True, True)  # positions: zero derivatives
-    fields["_values"] = (values[:k], values[k:])
-    fields["model"] = m
-    return problem
-
-
-def _bounds(
-    fields: dict[str, Any],
-    z0: FloatArray,
-    zf: FloatArray,
-    total_duration: Any,
-    max_input: Any,
-    max_abs_xi2: Any,
-) -> None:
-    """Validate the bounds of a problem with boundary states ``z0``, ``zf`` into its fields."""
-    fields["total_duration"] = (
-        None if total_duration is None else duration_float(total_duration, "total_duration")
-    )
-    fields["max_input"] = None if max_input is None else input_bounds(max_input)
-    fields["max_abs_xi2"] = None if max_abs_xi2 is None else _xi2_bound(max_abs_xi2, z0, zf)
 
 
 @dataclass(frozen=True, eq=False)
@@ -235,7 +93,7 @@ class Problem:
 
     def __post_init__(self) -> None:
         n = self.model.length
-        object.__setattr__(self, "_rest", (_at_rest(self.start, n), _at_rest(self.goal, n)))
+        object.__setattr__(self, "_rest", (at_rest(self.start, n), at_rest(self.goal, n)))
         single = self.start.ndim == 1 and self.goal.ndim == 1
         values = (tuple(self.start.tolist()), tuple(self.goal.tolist())) if single else None
         object.__setattr__(self, "_values", values)
@@ -272,67 +130,28 @@ class Problem:
         """
         m = SECOND_ORDER if model is None else as_model(model)
         n = m.length
-        # float positions as arrays: Python lists of the same numbers take the same path
+        problem = object.__new__(cls)  # validated here: the dataclass constructor trusts
+        fields = problem.__dict__
+        # Float positions as arrays take the path of Python lists of the same numbers.
         a, b = start, goal  # the arguments as given stay for the messages of the general path
         if type(a) is np.ndarray and a.dtype is _FLOAT64 and a.shape == (n,):
             a = a.tolist()
         if type(b) is np.ndarray and b.dtype is _FLOAT64 and b.shape == (n,):
             b = b.tolist()
-        if (
+        if not (
             type(a) is list
             and type(b) is list
             and len(a) == n
             and len(b) == n
             and finite_real_list(a + b)
+            and positions_fields(fields, m, a, b)
         ):
-            fast = _positions_problem(cls, m, a, b)
-            if fast is not None:
-                fields = fast.__dict__
-                if total_duration is None and max_input is None and max_abs_xi2 is None:
-                    fields["total_duration"] = fields["max_input"] = fields["max_abs_xi2"] = None
-                else:
-                    _bounds(
-                        fields,
-                        fields["start"],
-                        fields["goal"],
-                        total_duration,
-                        max_input,
-                        max_abs_xi2,
-                    )
-                return fast
-        # positions as Python numbers (the scalar hot path) go to the model directly
-        z0 = m.state(start, "start") if type(start) is list else _boundary(m, start, "start")
-        zf = m.state(goal, "goal") if type(goal) is list else _boundary(m, goal, "goal")
-        problem = object.__new__(cls)  # validated here: the dataclass constructor trusts
-        fields = problem.__dict__
-        if z0.ndim == 1 and zf.ndim == 1:  # one problem: checks on Python floats (hot path)
-            v0, vf = tuple(z0.tolist()), tuple(zf.tolist())
-            size = max(max(map(abs, v0)), max(map(abs, vf)))
-            if size > MAX_MAGNITUDE:
-                check_magnitudes(z0, "start")
-                check_magnitudes(zf, "goal")
-            fields["_size"] = size
-            z0.setflags(write=False)
-            zf.setflags(write=False)
-            fields["start"] = z0
-            fields["goal"] = zf
-            fields["_rest"] = (not any(v0[n:]), not any(vf[n:]))
-            fields["_values"] = (v0, vf)
-        else:
-            check_magnitudes(z0, "start")  # before broadcasting: one state is checked once
-            check_magnitudes(zf, "goal")
-            z0, zf = _batch_states(m, z0, zf)
-            z0.flags.writeable = False
-            zf.flags.writeable = False
-            fields["_values"] = None
-            if z0.shape[-1] == m.n_states:
-                fields.update(
-                    start=z0, goal=zf, _rest=(_at_rest(z0, m.length), _at_rest(zf, m.length))
-                )
-            else:  # a batch given as positions: full states are made on first use
-                fields.update(_positions=(z0, zf), _rest=(True, True))
+            state_fields(fields, m, start, goal)
         fields["model"] = m
-        _bounds(fields, z0, zf, total_duration, max_input, max_abs_xi2)
+        if total_duration is None and max_input is None and max_abs_xi2 is None:
+            fields["total_duration"] = fields["max_input"] = fields["max_abs_xi2"] = None
+        else:
+            bound_fields(fields, total_duration, max_input, max_abs_xi2)
         return problem
 
     def __getattr__(self, name: str) -> Any:

@@ -17,7 +17,7 @@ from ..problem import PROBLEM_OPTIONS
 from ._capabilities import ModelSet
 
 if TYPE_CHECKING:
-    from ._registry import PlannerSpec
+    from ._planner_spec import PlannerSpec
 
 __all__ = ["REQUIRED", "UNDECLARED", "MethodInfo", "MethodTable", "OptionInfo", "describe_method"]
 

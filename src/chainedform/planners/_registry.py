@@ -12,18 +12,17 @@ from __future__ import annotations
 import difflib
 import importlib
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, overload
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from .._validation import reject_unknown_options
-from ..errors import NotAtRestError
 from ..model import ChainedForm
 from ..problem import PROBLEM_OPTIONS, Problem, as_model
 from ._capabilities import PAPER_MODEL, Capabilities
 from ._listing import MethodTable, describe_method
+from ._planner_spec import PlannerSpec, Solver, others
 
 if TYPE_CHECKING:
     from ..batch import BatchPlan
@@ -43,63 +42,12 @@ __all__ = [
     "register_planner",
 ]
 
-Solver = Callable[..., Any]
-
-
-@dataclass(frozen=True)
-class PlannerSpec:
-    """A registered planning method.
-
-    Parameters
-    ----------
-    name : str
-        Name passed as ``method=``.
-    function : callable
-        ``function(start, goal, **options) -> Plan`` for one problem (for methods
-        registered with :func:`register_planner`: :func:`plan` with this method).
-    options : frozenset of str
-        Keyword options the method accepts (its own and the problem bounds it
-        honours); others are rejected.
-    batch : callable, optional
-        ``batch(start, goal, **options) -> BatchPlan`` of a method registered with
-        :func:`register_method` that plans ``(N, k)`` arrays at once.
-    summary : str
-        One line shown in listings and errors.
-    capabilities : Capabilities
-        What the method supports (models, moving starts, bounds, batch).
-    solve : callable, optional
-        ``solve(problem, **options) -> Plan`` (or ``BatchPlan`` for a batch problem).
-    """
-
-    name: str
-    function: Callable[..., Any]
-    options: frozenset[str]
-    batch: Callable[..., Any] | None = None
-    summary: str = ""
-    capabilities: Capabilities = field(default_factory=Capabilities)
-    solve: Solver | None = None
-
-    @property
-    def method_options(self) -> frozenset[str]:
-        """The method's own options (without the problem bounds)."""
-        return self.options - set(PROBLEM_OPTIONS)
-
-    def supports(self, model: ChainedForm) -> bool:
-        """Whether the method plans for ``model``."""
-        return model in self.capabilities.models
-
 
 _METHODS: dict[str, PlannerSpec] = {}
 #: The modules of the built-in methods, imported (and so registered) on the first lookup:
 #: importing them costs more than the rest of ``import chainedform``.
 _BUILTIN_MODULES = ("holonomy", "min_energy", "min_time", "murray_sastry", "ocp", "state_switching")
 _builtins_loaded = False
-#: (method, model) pairs that passed the capability checks for one problem at rest.
-_SUPPORTED: set[tuple[str, ChainedForm]] = set()
-#: The same pairs by the model's identity, for the models planned with (a model's hash is
-#: computed field by field in Python); it holds the model, so its ``id`` stays its own.
-_SUPPORTED_IDS: dict[tuple[str, int], ChainedForm] = {}
-_MAX_SUPPORTED_IDS = 64
 
 
 def _load_builtins() -> None:
@@ -279,55 +227,6 @@ def _is_batch(value: ArrayLike) -> bool:
     return np.ndim(value) >= 2 if not isinstance(value, (str, bytes)) else False
 
 
-def _others(names: tuple[str, ...]) -> str:
-    return ", ".join(names) if names else "none"
-
-
-def _check(spec: PlannerSpec, problem: Problem) -> None:
-    rest = problem._rest  # the fields behind start_at_rest, goal_at_rest and is_batch
-    simple = rest[0] and rest[1] and problem._values is not None
-    model = problem.model
-    if simple:  # checked before: a dictionary or set lookup
-        if _SUPPORTED_IDS.get((spec.name, id(model))) is model:
-            return
-        if (spec.name, model) in _SUPPORTED:
-            _remember(spec.name, model)
-            return
-    caps = spec.capabilities
-    if model not in caps.models:
-        raise ValueError(
-            f"method {spec.name!r} does not plan for {model} (it supports "
-            f"{caps.models.describe()}); methods for this model: "
-            f"{_others(methods_supporting(model))}"
-        )
-    if problem.is_batch and model not in caps.batch:
-        raise ValueError(
-            f"method {spec.name!r} plans one problem at a time for {model}; call it per "
-            f"problem (batch-capable methods: "
-            f"{_others(methods_supporting(model, batch=True))})"
-        )
-    if not problem.goal_at_rest and model not in caps.moving_goal:
-        raise NotAtRestError(
-            f"goal must be at rest (all derivatives zero) for method {spec.name!r}; give the "
-            f"{model.length} positions only (methods that accept a moving goal: "
-            f"{_others(methods_supporting(model, moving_goal=True))})"
-        )
-    if not problem.start_at_rest and model not in caps.moving_start:
-        raise NotAtRestError(
-            f"start must be at rest (all derivatives zero) for method {spec.name!r} on "
-            f"{model}; give the {model.length} positions only, or use a method that accepts "
-            f"moving starts: {_others(methods_supporting(model, moving_start=True))}"
-        )
-    if simple:
-        _SUPPORTED.add((spec.name, model))
-        _remember(spec.name, model)
-
-
-def _remember(name: str, model: ChainedForm) -> None:
-    if len(_SUPPORTED_IDS) < _MAX_SUPPORTED_IDS:
-        _SUPPORTED_IDS[(name, id(model))] = model
-
-
 @overload
 def plan(
     start: Sequence[float],
@@ -415,14 +314,14 @@ def plan(
         if as_model(model) != as_model(None):
             raise ValueError(
                 f"method {method!r} plans for the paper's system only; methods for {model}: "
-                f"{_others(methods_supporting(as_model(model)))}"
+                f"{others(methods_supporting(as_model(model)))}"
             )
         if _is_batch(start) or _is_batch(goal):
             if spec.batch is None:
                 raise ValueError(
                     f"method {method!r} plans one problem at a time; call it per problem "
                     f"(batch-capable methods: "
-                    f"{_others(methods_supporting(as_model(None), batch=True))})"
+                    f"{others(methods_supporting(as_model(None), batch=True))})"
                 )
             return spec.batch(start, goal, **options)
         return spec.function(start, goal, **options)
@@ -431,7 +330,7 @@ def plan(
         problem = Problem.build(start, goal, model=model, **bounds)
     else:  # the common call: no keyword to sort
         problem = Problem.build(start, goal, model=model)
-    _check(spec, problem)
+    spec.check(problem, methods_supporting)
     result = spec.solve(problem, **options)
     if getattr(result, "status", None) is None:
         # Every plan is checked before it is returned: planners that do not record their
