@@ -9,6 +9,7 @@ Every ``u1`` phase holds ``xi2`` at a level bounded by the switching value
 from __future__ import annotations
 
 import math
+from itertools import repeat
 from typing import Any
 
 import numpy as np
@@ -121,7 +122,10 @@ def plan_long_chain(
         steps = first_order_steps(start, goal, level)
     else:  # length 4, order 2 or 3 (LONG_CHAINS)
         steps = four_coordinate_steps(k, start, goal, level, prof.name, 1.0)
-    steps = tuple((i, d) for i, d in steps if d != 0.0)
+    inputs, moves = zip(*steps, strict=True) if steps else ((), ())
+    if 0.0 in moves:  # an underflowed step: nothing to do
+        steps = tuple((i, d) for i, d in steps if d != 0.0)
+        inputs, moves = zip(*steps, strict=True) if steps else ((), ())
     if objective == "time":
         assert problem.max_input is not None
         peak = prof.peak_coefficient_at(k)
@@ -134,14 +138,15 @@ def plan_long_chain(
         duration = (
             1.0 if phase_duration is None else duration_float(phase_duration, "phase_duration")
         )
-    if not (0.0 < duration < math.inf and all(map(math.isfinite, (d for _, d in steps)))):
+    if not (0.0 < duration < math.inf and all(map(math.isfinite, moves))):
         raise SolverError(
             f"state_switching: the phases of this problem overflow (duration {duration!r}); "
             "rescale the problem or choose a switch_value nearer its size"
         )
-    segments = [
-        Phase._trusted(i, n * duration, duration, d, prof, k) for n, (i, d) in enumerate(steps)
-    ]
+    starts = [j * duration for j in range(len(moves))]
+    segments = tuple(
+        map(Phase._trusted, inputs, starts, repeat(duration), moves, repeat(prof), repeat(k))
+    )
     meta: dict[str, Any] = {
         "method": "state_switching",
         "sequence": "paper",
@@ -149,11 +154,11 @@ def plan_long_chain(
         "switch_value": level,
         "phase_duration": duration,
         "profile": prof.name,
-        "goal": list(problem.values[1]),
+        "goal": list(vf),
     }
     if problem.max_input is not None:
         meta["max_input"] = list(problem.max_input)
-    result = Plan._trusted(problem.start, tuple(segments), meta, model)  # start: read-only
+    result = Plan._trusted(problem.start, segments, meta, model)  # start: read-only
     end = end_state(k, start, steps, prof.name, duration, 1.0)
     _verify(result, problem, end, steps)
     return result
@@ -164,13 +169,15 @@ def _verify(
 ) -> None:
     """The end state (from the sequence's closed-form end map) is the goal and every bound
     holds (exact peaks); the status goes into the plan's metadata."""
-    # The rest-to-rest profiles move monotonically, so xi2's extremes are at the switches.
-    x2 = problem.values[0][1]
-    top, moved = abs(x2), 0.0
-    for i, d in steps:
-        if i == 2:
-            moved += d
-            top = max(top, abs(x2 + moved))
+    top = None  # only a bound on xi2 needs its peak
+    if problem.max_abs_xi2 is not None:
+        # The rest-to-rest profiles move monotonically, so xi2's extremes are at the switches.
+        x2 = problem.values[0][1]
+        top, moved = abs(x2), 0.0
+        for i, d in steps:
+            if i == 2:
+                moved += d
+                top = max(top, abs(x2 + moved))
     verify_plan(
         result,
         problem,
