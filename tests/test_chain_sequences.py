@@ -253,3 +253,68 @@ def test_bad_level_raises(level: float) -> None:
 def test_bad_shape_raises() -> None:
     with pytest.raises(ValueError, match="goal"):
         chain_sequence(1, 4, np.zeros(4), np.ones(3))
+
+
+def _shift_exponential(length: int, tail: np.ndarray, d: float) -> np.ndarray:
+    """``exp(d N) tail`` with ``N`` the shift ``xi_j <- xi_{j-1}`` on ``(xi2..xin)``, summed
+    as the matrix series (``N`` is nilpotent: the series ends at ``N**(length-2)``)."""
+    shift = np.eye(length - 1, k=-1)
+    total, term = np.eye(length - 1), np.eye(length - 1)
+    for m in range(1, length - 1):
+        term = term @ shift * d / m
+        total = total + term
+    return total @ tail
+
+
+@pytest.mark.parametrize("length", [3, 4, 5, 6, 7, 9, 12])
+def test_first_order_end_map_is_the_shift_exponential(length: int) -> None:
+    rng = np.random.default_rng(length)
+    for _ in range(20):
+        start = rng.uniform(-2.0, 2.0, length)
+        steps = [
+            (int(i), float(d))
+            for i, d in zip(rng.integers(1, 3, 9), rng.normal(size=9), strict=True)
+        ]
+        x = start.copy()
+        for inp, d in steps:
+            if inp == 2:
+                x[1] += d
+            else:
+                x[1:] = _shift_exponential(length, x[1:], d)
+                x[0] += d
+        for order in (1, 2) if length == 3 else (1,):
+            end = sequence_end_state(order, length, start, steps)
+            # a few dozen products of numbers of order 1: rounding only
+            np.testing.assert_allclose(end[:length], x, rtol=0.0, atol=1e-11)
+            np.testing.assert_array_equal(end[length:], 0.0)
+
+
+def test_end_map_rejects_a_third_input() -> None:
+    for length in (4, 6):
+        with pytest.raises(ValueError, match="moving_input must be 1 or 2, got 3"):
+            sequence_end_state(1, length, np.zeros(length), [(2, 1.0), (3, 1.0)])
+
+
+@pytest.mark.parametrize("length", [4, 5, 6, 7])
+def test_first_order_stages_use_the_binomial_stencils(length: int) -> None:
+    level = 0.7
+    start, goal = _problem(length, length)
+    steps = first_order_sequence(start, goal, level)
+    # the levels, summed back from the u2 steps between them: a few roundings of numbers
+    # of order 1
+    tol = 1e-14
+    levels = u1_levels(start, steps)
+    assert abs(levels[-1]) <= tol  # the last phase takes xi1 home at level 0
+    levels = levels[:-1]
+    moves = [d for inp, d in steps if inp == 1][:-1]
+    for q in range(1, length - 1):
+        stencil = np.array([(-1) ** (q + i - 1) * math.comb(q - 1, i - 1) for i in range(1, q + 1)])
+        delta = level / math.comb(q - 1, (q - 1) // 2)
+        stage, levels = levels[:q], levels[q:]
+        sign = np.sign(stage[0] * stencil[0])
+        np.testing.assert_allclose(stage, sign * delta * stencil, rtol=0.0, atol=tol)
+        assert np.max(np.abs(stage)) == pytest.approx(level, abs=tol)
+        stage_moves, moves = moves[:q], moves[q:]
+        assert max(stage_moves) == min(stage_moves)  # one step length per stage
+    assert levels.size == 0
+    assert moves == []
