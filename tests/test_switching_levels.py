@@ -360,6 +360,7 @@ def test_best_levels_against_a_brute_force_grid(seed: int) -> None:
 
 @pytest.mark.parametrize("seed", range(4))
 def test_bracket_floor_is_below_the_line_cost_on_the_bracket(seed: int) -> None:
+    from chainedform.planners._level_costs import LevelProblem
     from chainedform.planners._line_search import _bracket_floor, _line_cost_function
 
     rng = np.random.default_rng(seed)
@@ -372,8 +373,9 @@ def test_bracket_floor_is_below_the_line_cost_on_the_bracket(seed: int) -> None:
         fx = float(x2 if wk == 0 else g2)
         lo = float(rng.uniform(-3, 3))
         hi = lo + float(rng.uniform(1e-6, 1.0))
-        floor = _bracket_floor(wk, fx, lo, hi, x2, g2, d1, d3, w[0], w[1])
-        f = _line_cost_function(wk, fx, x2, g2, d1, d3, w[0], w[1])
+        problem = LevelProblem(float(x2), float(g2), d1, d3, w[0], w[1])
+        floor = _bracket_floor(wk, fx, lo, hi, problem)
+        f = _line_cost_function(wk, fx, problem)
         least = min(f(float(v)) for v in np.linspace(lo, hi, 401))
         # A lower bound (1e-12: rounding of the five terms).
         assert floor <= least * (1 + 1e-12)

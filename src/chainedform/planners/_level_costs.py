@@ -33,12 +33,11 @@ __all__ = [
     "MAX_DISPLACEMENT",
     "STEP_INPUTS",
     "LevelChoice",
-    "choice_of",
+    "LevelProblem",
+    "admissible_cost",
     "cost",
     "displacements",
-    "grid_costs",
     "magnitude_cost",
-    "point_cost",
     "single_level_displacements",
     "slot_displacements",
     "weighted_cost",
@@ -124,23 +123,6 @@ def weighted_cost(disp: Any, w1: float, w2: float, order: int) -> Any:
     return magnitude_cost((abs(d0), abs(d1), abs(d2), abs(d3), abs(d4)), w1, w2, order)
 
 
-def point_cost(
-    s1: float,
-    s2: float,
-    x2: float,
-    g2: float,
-    d1_total: float,
-    d3_total: float,
-    w1: float,
-    w2: float,
-    order: int,
-) -> float:
-    """``J`` at levels ``s1 != s2``; ``inf`` at the pole ``s1 == s2`` or when inadmissible."""
-    if s1 == s2:
-        return math.inf
-    return admissible_cost(slot_displacements(s1, s2, x2, g2, d1_total, d3_total), w1, w2, order)
-
-
 def admissible_cost(disp: Slots, w1: float, w2: float, order: int) -> float:
     """``J`` of five displacements (floats), ``inf`` when one exceeds ``MAX_DISPLACEMENT``."""
     d0, d1, d2, d3, d4 = disp
@@ -150,49 +132,53 @@ def admissible_cost(disp: Slots, w1: float, w2: float, order: int) -> float:
     return math.inf
 
 
-def choice_of(
-    s1: float,
-    s2: float,
-    x2: float,
-    g2: float,
-    d1_total: float,
-    d3_total: float,
-    w1: float,
-    w2: float,
-    order: int,
-) -> LevelChoice:
-    """The :class:`LevelChoice` of levels ``(s1, s2)`` and its ``J``.
+class LevelProblem(NamedTuple):
+    """A choice of levels to make: ``xi2`` at the start (``x2``) and the goal (``g2``),
+    the required changes ``D1`` of ``xi1`` and ``D3`` of ``xi3``, the weights of the
+    ``u1`` and ``u2`` phases in ``J`` and the chain's order ``k``."""
 
-    ``s1 == s2`` is the single level (one ``u1`` phase; the caller guarantees
-    ``D3 = s1 D1`` or ``D1 = D3 = 0``).
-    """
-    if s1 == s2:
-        disp = single_level_displacements(s1, x2, g2, d1_total)
-    else:
+    x2: float
+    g2: float
+    d1_total: float
+    d3_total: float
+    w1: float = 1.0
+    w2: float = 1.0
+    order: int = 2
+
+    def cost(self, s1: float, s2: float) -> float:
+        """``J`` at levels ``s1 != s2``; ``inf`` at the pole ``s1 == s2`` or when
+        inadmissible."""
+        if s1 == s2:
+            return math.inf
+        x2, g2, d1_total, d3_total, w1, w2, order = self
         disp = slot_displacements(s1, s2, x2, g2, d1_total, d3_total)
-    return LevelChoice(float(s1), float(s2), disp, admissible_cost(disp, w1, w2, order))
+        return admissible_cost(disp, w1, w2, order)
 
+    def choice(self, s1: float, s2: float) -> LevelChoice:
+        """The :class:`LevelChoice` of levels ``(s1, s2)`` and its ``J``.
 
-def grid_costs(
-    s1: FloatArray,
-    s2: FloatArray,
-    x2: float,
-    g2: float,
-    d1_total: float,
-    d3_total: float,
-    w1: float,
-    w2: float,
-    order: int,
-) -> FloatArray:
-    """``J`` on arrays of levels (``inf`` at the pole ``s1 == s2`` and where inadmissible)."""
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        # one stacked array: one power and one admissibility test for all five slots
-        mags = np.array(slot_displacements(s1, s2, x2, g2, d1_total, d3_total))
-        np.abs(mags, out=mags)
-        # the pole s1 == s2 divides by zero: its inf or NaN u1 slots fail the comparison
-        ok = np.maximum.reduce(mags) <= MAX_DISPLACEMENT
-        values = magnitude_cost(mags, w1, w2, order)
-    return np.where(ok, values, np.inf)
+        ``s1 == s2`` is the single level (one ``u1`` phase; the caller guarantees
+        ``D3 = s1 D1`` or ``D1 = D3 = 0``).
+        """
+        x2, g2, d1_total, d3_total, w1, w2, order = self
+        if s1 == s2:
+            disp = single_level_displacements(s1, x2, g2, d1_total)
+        else:
+            disp = slot_displacements(s1, s2, x2, g2, d1_total, d3_total)
+        return LevelChoice(float(s1), float(s2), disp, admissible_cost(disp, w1, w2, order))
+
+    def grid(self, s1: FloatArray, s2: FloatArray) -> FloatArray:
+        """``J`` on arrays of levels (``inf`` at the pole ``s1 == s2`` and where
+        inadmissible)."""
+        x2, g2, d1_total, d3_total, w1, w2, order = self
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            # one stacked array: one power and one admissibility test for all five slots
+            mags = np.array(slot_displacements(s1, s2, x2, g2, d1_total, d3_total))
+            np.abs(mags, out=mags)
+            # the pole s1 == s2 divides by zero: its inf or NaN u1 slots fail the comparison
+            ok = np.maximum.reduce(mags) <= MAX_DISPLACEMENT
+            values = magnitude_cost(mags, w1, w2, order)
+        return np.where(ok, values, np.inf)
 
 
 def displacements(

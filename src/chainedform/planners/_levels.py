@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 
-from ._level_costs import LevelChoice, choice_of, cost, displacements, point_cost
+from ._level_costs import LevelChoice, LevelProblem, cost, displacements
 from ._line_search import minimise_on_lines
 
 __all__ = ["LevelChoice", "best_levels", "cost", "displacements"]
@@ -76,6 +76,7 @@ def best_levels(
     b = math.inf if bound is None else float(bound)
     assert abs(x2) <= b and abs(g2) <= b, "the caller checks the end levels against the bound"
     e = 1.0 / order
+    problem = LevelProblem(x2, g2, d1_total, d3_total, w1, w2, order)
     points: list[tuple[float, float]] = []
     lines: list[tuple[int, float]] = []  # (index of the fixed level, its value)
     single = None
@@ -114,9 +115,9 @@ def best_levels(
                 continue
             if family == "paper" and s1 != 0.0:
                 continue
-            value = choice_of(s1, s2, x2, g2, d1_total, d3_total, w1, w2, order).cost
+            value = problem.choice(s1, s2).cost
         else:
-            value = point_cost(s1, s2, x2, g2, d1_total, d3_total, w1, w2, order)
+            value = problem.cost(s1, s2)
             if known is None and s1 == x2 and s2 == g2:
                 known = (s1, s2, value)
         if best_pt is None or value < best_value:
@@ -132,11 +133,9 @@ def best_levels(
         if w2 * (abs(a - x2) ** e + abs(g2 - a) ** e) + u1_floor < best_value * (1.0 - 1e-12)
     ]
     if lines:
-        found = minimise_on_lines(
-            lines, x2, g2, d1_total, d3_total, w1, w2, b, best_value, single, order, known
-        )
+        found = minimise_on_lines(lines, problem, b, best_value, single, known)
         if found is not None:
-            value = point_cost(found[0], found[1], x2, g2, d1_total, d3_total, w1, w2, order)
+            value = problem.cost(found[0], found[1])
             if value < best_value:
                 best_value, best_pt = value, found
     if best_pt is None or not math.isfinite(best_value):
@@ -144,4 +143,4 @@ def best_levels(
             f"sequence={family!r} has no admissible levels here (the u1 displacements would "
             "overflow: xi2_0 and xi2_f are too close); use sequence='two_level'"
         )
-    return choice_of(best_pt[0], best_pt[1], x2, g2, d1_total, d3_total, w1, w2, order)
+    return problem.choice(best_pt[0], best_pt[1])

@@ -13,7 +13,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ._level_costs import grid_costs, point_cost
+from ._level_costs import LevelProblem
 from ._switching_brent import brent_minimise
 from ._switching_line_bounds import LineBounds
 
@@ -38,35 +38,20 @@ REFINE_FACTOR = 1.2
 CUSP_FRACTIONS = (1e-5, 1e-3, 0.03, 0.2, 0.5)
 
 
-def _line_cost_function(
-    wk: int,
-    fx: float,
-    x2: float,
-    g2: float,
-    d1_total: float,
-    d3_total: float,
-    w1: float,
-    w2: float,
-    order: int = 2,
-) -> Callable[[float], float]:
+def _line_cost_function(wk: int, fx: float, problem: LevelProblem) -> Callable[[float], float]:
     """``y -> J`` on the line with level ``wk`` (0: ``s1``, 1: ``s2``) fixed at ``fx``."""
+    cost = problem.cost
     if wk == 0:
-        return lambda y: point_cost(fx, y, x2, g2, d1_total, d3_total, w1, w2, order)
-    return lambda y: point_cost(y, fx, x2, g2, d1_total, d3_total, w1, w2, order)
+        return lambda y: cost(fx, y)
+    return lambda y: cost(y, fx)
 
 
 def minimise_on_lines(
     lines: list[tuple[int, float]],
-    x2: float,
-    g2: float,
-    d1_total: float,
-    d3_total: float,
-    w1: float,
-    w2: float,
+    problem: LevelProblem,
     b: float,
     best_value: float,
     single: float | None,
-    order: int = 2,
     known: tuple[float, float, float] | None = None,
 ) -> tuple[float, float] | None:
     """The best levels ``(s1, s2)`` found on the lines (``None`` if nothing finite).
@@ -75,7 +60,7 @@ def minimise_on_lines(
     ----------
     lines : list of (int, float)
         ``(index of the fixed level, its value)``.
-    x2, g2, d1_total, d3_total, w1, w2 : float
+    problem : LevelProblem
         The problem and the weights of :func:`._level_costs.weighted_cost`.
     b : float
         Bound on every level (``inf`` for none).
@@ -83,14 +68,13 @@ def minimise_on_lines(
         The cost of the best point known (bounds the search interval).
     single : float or None
         The single level ``D3 / D1`` (a cusp of every line).
-    order : int
-        Order ``k`` of the chain (the cost exponent is ``1 / k``).
     known : (float, float, float), optional
         Levels ``(s1, s2)`` and their cost, already evaluated by the caller.
     """
     lines = [(w, a) for w, a in lines if abs(a) <= b]
     if not lines:
         return None
+    x2, g2, d1_total, d3_total, _, w2, order = problem
     # The cusps of every line (where one phase vanishes) and the bound are candidates as
     # they stand; evaluating them first narrows the search interval (a repeated candidate
     # cannot win again: the first of equal costs wins).
@@ -102,7 +86,7 @@ def minimise_on_lines(
     line_costs = []
     finite_kinks: list[set[float]] = []  # per line: the kinks of finite cost
     for wk, fx in lines:
-        f = _line_cost_function(wk, fx, x2, g2, d1_total, d3_total, w1, w2, order)
+        f = _line_cost_function(wk, fx, problem)
         line_costs.append(f)
         finite = set()
         for yk in kinks:
@@ -128,7 +112,7 @@ def minimise_on_lines(
     s1, s2 = y.copy(), y.copy()  # the free level is y, the fixed one fills its row
     for r, (wk, fx) in enumerate(lines):
         (s1 if wk == 0 else s2)[r] = fx
-    values = grid_costs(s1, s2, x2, g2, d1_total, d3_total, w1, w2, order)
+    values = problem.grid(s1, s2)
     # brackets around the best local minima of the grid of every line (the first point of a
     # plateau only: clipping to the bound repeats levels); the values are inf or finite, so
     # "not right < left" is "left <= right"
@@ -178,7 +162,7 @@ def minimise_on_lines(
                 inside.append(single)
         line = bounds[r]
         if line is None:
-            line = bounds[r] = LineBounds(wk, fx, x2, g2, d1_total, d3_total, w1, w2, order)
+            line = bounds[r] = LineBounds(wk, fx, problem)
         for a, c in itertools.pairwise([lo, *inside, hi]) if inside else ((lo, hi),):
             if line.floor(a, c) > best_value * (1.0 + 1e-12):
                 continue  # nothing in this piece can beat the best point found so far
@@ -246,19 +230,7 @@ def _refine_piece(
     return brent_minimise(f, left, right, y0, v0)
 
 
-def _bracket_floor(
-    wk: int,
-    fx: float,
-    lo: float,
-    hi: float,
-    x2: float,
-    g2: float,
-    d1_total: float,
-    d3_total: float,
-    w1: float,
-    w2: float,
-    order: int = 2,
-) -> float:
+def _bracket_floor(wk: int, fx: float, lo: float, hi: float, problem: LevelProblem) -> float:
     """A lower bound of ``J`` on ``[lo, hi]`` of a line (``-inf`` if the pole is inside):
     :meth:`._switching_line_bounds.LineBounds.floor`."""
-    return LineBounds(wk, fx, x2, g2, d1_total, d3_total, w1, w2, order).floor(lo, hi)
+    return LineBounds(wk, fx, problem).floor(lo, hi)

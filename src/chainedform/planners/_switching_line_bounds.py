@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import math
 
+from ._level_costs import LevelProblem
+
 __all__ = ["RISE_RTOL", "LineBounds"]
 
 #: Relative margin of :meth:`LineBounds.rises_from_cusp` (rounding of the bound itself).
@@ -32,10 +34,8 @@ class LineBounds:
         The fixed level: 0 for ``s1``, 1 for ``s2``.
     fx : float
         Its value.
-    x2, g2, d1_total, d3_total, w1, w2 : float
-        The problem and the weights of :func:`._level_costs.weighted_cost`.
-    order : int
-        Order ``k`` of the chain (the cost exponent is ``1 / k``).
+    problem : LevelProblem
+        The problem, the weights of :func:`._level_costs.weighted_cost` and the order.
     """
 
     __slots__ = (
@@ -53,18 +53,8 @@ class LineBounds:
         "_wk",
     )
 
-    def __init__(
-        self,
-        wk: int,
-        fx: float,
-        x2: float,
-        g2: float,
-        d1_total: float,
-        d3_total: float,
-        w1: float,
-        w2: float,
-        order: int,
-    ) -> None:
+    def __init__(self, wk: int, fx: float, problem: LevelProblem) -> None:
+        x2, g2, d1_total, d3_total, w1, w2, order = problem
         self._wk, self._fx, self._d1, self._d3, self._w1, self._w2 = (
             wk,
             fx,
