@@ -110,18 +110,29 @@ def test_adaptive_basis_never_raises_the_energy_and_keeps_the_default_otherwise(
 def test_gain_indicator_is_exact_at_the_padded_point():
     z0 = np.concatenate([HARD_START, np.zeros(3)])[None]
     zf = np.concatenate([HARD_GOAL, np.zeros(3)])[None]
+    T = np.array([HARD_T])
     small = solve_length3(end_condition_maps(8, 2), z0, zf, HARD_T)
-    big = reduce_batch(end_condition_maps(10, 2), z0, zf, HARD_T)
-    yp, gain = basis_gain(big, small.y, small.lam, small.objective)
+    big_maps = end_condition_maps(10, 2)
+    big = reduce_batch(big_maps, z0, zf, HARD_T)
+    m = small.y.shape[1] // 2
+    yp = np.concatenate([small.y[0, :m], [0.0, 0.0], small.y[0, m:], [0.0, 0.0]])
     # The padded point is the same inputs: the same constraints and objective.
-    c_big = big.problem(0).residuals(yp[0])
-    c_small = small.reduced.problem(0).residuals(small.y[0])
-    np.testing.assert_allclose(c_big, c_small, atol=1e-12)
+    np.testing.assert_allclose(
+        big.problem(0).residuals(yp), small.reduced.problem(0).residuals(small.y[0]), atol=1e-12
+    )
     assert np.square(yp).sum() + big.offset[0] == pytest.approx(small.objective[0], rel=1e-15)
-    # The predicted gain matches the true one (1.0 to 1.15 times it on 1,200 problems).
+    # The indicator is the full stationarity residual of the larger basis there, which
+    # vanishes but in the new coefficients.
+    lam = small.lam[0]
+    r = yp + lam @ (np.einsum("kab,b->ka", big.Q, yp) + big.f[0])
+    assert np.abs(r[[0, 1, 2, 3, 4, 5, 8, 9, 10, 11, 12, 13]]).max() <= 1e-10
+    gain = basis_gain(big_maps, small.reduced, z0, T, small.y, small.lam, small.objective)
+    assert gain[0] == pytest.approx(np.square(r).sum() / small.objective[0], rel=1e-9)
+    # It predicts the true gain (1.0 to 1.15 times it on 1,200 problems).
     e8 = _energy(8, HARD_START, HARD_GOAL, HARD_T)
     e10 = _energy(10, HARD_START, HARD_GOAL, HARD_T)
     assert 1.0 <= (e8 / e10 - 1.0) / gain[0] <= 1.2
+    assert gain[0] > BASIS_GAIN_RTOL
 
 
 def test_explicit_basis_is_kept():

@@ -47,7 +47,13 @@ from ._min_energy_newton import (
     polish_rows,
     solve_stacked,
 )
-from ._reduced import ReducedBatch, _quadratic_part, reduce_batch
+from ._reduced import (
+    ReducedBatch,
+    _constraint_parts,
+    _quadratic_part,
+    constraint_blocks,
+    reduce_batch,
+)
 
 __all__ = [
     "BASIS_GAIN_RTOL",
@@ -338,23 +344,60 @@ def _padded(y: FloatArray, m: int, grow: int) -> FloatArray:
     return out
 
 
-def basis_gain(
-    big: ReducedBatch, y: FloatArray, lam: FloatArray, objective: FloatArray
-) -> tuple[FloatArray, FloatArray]:
-    """The padded optimum in the larger basis and the relative energy gain one Newton step
-    from it predicts.
+@lru_cache(maxsize=32)
+def _gain_map(big_maps: EndConditionMaps, K: int) -> FloatArray:
+    """``M`` with ``(Q_i y + f_i)_new = (v @ M)[i]`` in the larger basis ``big_maps``, for
+    the padded optimum ``y`` of the basis of ``K`` functions:
+    ``v = (y_a, y_b, a_fixed, b_fixed, w2)``, ``w2`` the scaled start values of ``xi2`` and
+    its derivatives; shape ``(2 m + 3 k, k * 2 g)`` (``g`` new coefficients per input, the
+    new ones of ``a`` first). Its blocks are those of :func:`._reduced.reduce_batch` that
+    couple the old coefficients (and the states) to the new ones."""
+    k = big_maps.order
+    m = K - k
+    blocks = constraint_blocks(big_maps)  # (k, m', m'): rows b, columns a
+    B_ab, B_ba, _, moments = _constraint_parts(big_maps)
+    g = blocks.shape[1] - m
+    out = np.zeros((2 * m + 3 * k, k, 2 * g))
+    out[:m, :, g:] = np.transpose(blocks[:, m:, :m], (2, 0, 1))  # y_a -> new b rows
+    out[m : 2 * m, :, :g] = np.transpose(blocks[:, :m, m:], (1, 0, 2))  # y_b -> new a
+    out[2 * m : 2 * m + k, :, g:] = 0.5 * np.transpose(B_ba[:, m:, :], (2, 0, 1))
+    out[2 * m + k : 2 * m + 2 * k, :, :g] = 0.5 * np.transpose(B_ab[:, :, m:], (1, 0, 2))
+    out[2 * m + 2 * k :, :, :g] = 0.5 * moments[:, :, K:]
+    flat = out.reshape(2 * m + 3 * k, k * 2 * g)
+    flat.setflags(write=False)
+    return flat
 
-    The bases are nested: the optimum ``y`` (S, 2 m) of the smaller basis, padded with zeros
-    (the same inputs), satisfies the constraints of the larger one, and its stationarity
-    residual ``r = y + sum lam_i (Q_i y + f_i)`` vanishes but in the new coefficients. The
-    Lagrangian changes by ``2 r.d + d^T H d`` along ``d``, so one step lowers the energy by
-    about ``r^T H^-1 r``, here ``|r|**2`` (``H`` is near the identity on the new
-    coefficients, whose functions are nearly orthogonal to the constraints' products).
+
+def basis_gain(
+    big_maps: EndConditionMaps,
+    small: ReducedBatch,
+    z0: FloatArray,
+    duration: FloatArray,
+    y: FloatArray,
+    lam: FloatArray,
+    objective: FloatArray,
+) -> FloatArray:
+    """The relative energy gain one Newton step in the larger basis ``big_maps`` predicts
+    from the optimum ``y`` of the smaller basis padded with zeros.
+
+    The bases are nested: padded, ``y`` gives the same inputs, so it satisfies the
+    constraints of the larger basis (the fixed coefficients do not change), and its
+    stationarity residual ``r = y + sum lam_i (Q_i y + f_i)`` vanishes but in the new
+    coefficients, where it is ``sum lam_i (Q_i y + f_i)_new`` (computed here from the
+    coupling blocks alone, :func:`_gain_map`). The Lagrangian changes by
+    ``2 r.d + d^T H d`` along ``d``, so one step lowers the energy by about
+    ``r^T H^-1 r``, here ``|r|**2`` (``H`` is near the identity on the new coefficients).
 
     Parameters
     ----------
-    big : ReducedBatch
-        The ``S`` problems reduced in the larger basis.
+    big_maps : EndConditionMaps
+        Maps of the larger basis.
+    small : ReducedBatch
+        The ``S`` problems reduced in the smaller basis.
+    z0 : ndarray, shape (S, 3 k)
+        Their start states.
+    duration : ndarray, shape (S,)
+        ``T`` in s.
     y, lam : ndarray, shapes (S, 2 m), (S, k)
         Optimum and multipliers in the smaller basis.
     objective : ndarray, shape (S,)
@@ -362,18 +405,20 @@ def basis_gain(
 
     Returns
     -------
-    y_padded : ndarray, shape (S, big.n_free)
-    gain : ndarray, shape (S,)
+    ndarray, shape (S,)
         ``|r|**2 / objective``.
     """
-    m = y.shape[1] // 2
-    grow = big.n_free // 2 - m
-    yp = _padded(y, m, grow)
-    W = np.einsum("kab,sb->ska", big.Q, yp) + big.f
-    r = yp + (lam[:, None, :] @ W)[:, 0]
+    k = big_maps.order
+    S, n = y.shape
+    M = _gain_map(big_maps, n // 2 + k)
+    w2 = z0.reshape(S, k, 3)[:, :, 1]
+    if k > 1:
+        w2 = w2 * np.asarray(duration)[:, None] ** np.arange(k)
+    v = np.concatenate([y, small.a_fixed, small.b_fixed, w2], axis=1)
+    r = (lam[:, None, :] @ (v @ M).reshape(S, k, -1))[:, 0]
     with np.errstate(all="ignore"):
         gain = np.where(objective > 0.0, np.square(r).sum(axis=1) / objective, 0.0)
-    return yp, np.asarray(gain, dtype=np.float64)
+    return np.asarray(gain, dtype=np.float64)
 
 
 def refine_basis(
@@ -390,6 +435,17 @@ def refine_basis(
     so already feasible) with its multipliers; a problem is refined where it converges to a
     lower energy, polished, and its certificate and dual bound are those of the larger basis.
 
+    Parameters
+    ----------
+    sol : Length3Solution
+        The ``N`` problems solved in the smaller basis.
+    z0, zf : array_like, shape (N, 3 k)
+        Their start and goal states.
+    duration : float or array_like, shape (N,)
+        ``T`` in s.
+    big_maps : EndConditionMaps
+        Maps of the larger basis (the same order).
+
     Returns
     -------
     index : ndarray of int
@@ -397,35 +453,31 @@ def refine_basis(
     solution : Length3Solution or None
         Their solutions in the larger basis (``None`` when none is refined).
     """
-    z0 = np.atleast_2d(np.asarray(z0, dtype=np.float64))
-    zf = np.atleast_2d(np.asarray(zf, dtype=np.float64))
+    z0 = np.asarray(z0, dtype=np.float64)
+    zf = np.asarray(zf, dtype=np.float64)
     T = np.broadcast_to(np.asarray(duration, dtype=np.float64), (z0.shape[0],))
-    none = np.zeros(0, dtype=np.intp)
-    ok = np.flatnonzero(sol.ok)
-    if not ok.size:
-        return none, None
-    big = reduce_batch(big_maps, z0[ok], zf[ok], T[ok])
-    yp, gain = basis_gain(big, sol.y[ok], sol.lam[ok], sol.objective[ok])
-    want = np.flatnonzero(gain > BASIS_GAIN_RTOL)
-    if not want.size:
-        return none, None
-    idx = ok[want]
-    R = want.size
-    Q, f, kappa = big.Q, big.f[want], big.kappa[want]
+    gain = basis_gain(big_maps, sol.reduced, z0, T, sol.y, sol.lam, sol.objective)
+    idx = np.flatnonzero(sol.ok & (gain > BASIS_GAIN_RTOL))
+    if not idx.size:
+        return idx, None
+    R = idx.size
+    big = reduce_batch(big_maps, z0[idx], zf[idx], T[idx])
+    Q, f, kappa = big.Q, big.f, big.kappa
+    m = sol.y.shape[1] // 2
+    yp = _padded(sol.y[idx], m, big.n_free // 2 - m)
     out = newton_rows(
-        Q, f, kappa, np.arange(R), sol.lam[idx], yp[want], max_iter=SEARCH_ITERATIONS,
+        Q, f, kappa, np.arange(R), sol.lam[idx], yp, max_iter=SEARCH_ITERATIONS,
         rtol=SEARCH_RTOL, certify=False, n_problems=R,
     )  # fmt: skip
     y, lam, residual = polish_rows(Q, f, kappa, out.y, out.lam)
-    offset = big.offset[want]
-    objective = np.square(y).sum(axis=1) + offset
+    objective = np.square(y).sum(axis=1) + big.offset
     better = (out.status == CONVERGED) & (objective < sol.objective[idx])
     if not better.any():
-        return none, None
+        return idx[:0], None
     keep = np.flatnonzero(better)
     idx = idx[keep]
     sub = ReducedBatch(
-        Q, f[keep], kappa[keep], offset[keep], big.a_fixed[want][keep], big.b_fixed[want][keep]
+        Q, f[keep], kappa[keep], big.offset[keep], big.a_fixed[keep], big.b_fixed[keep]
     )
     y, lam, residual, objective = y[keep], lam[keep], residual[keep], objective[keep]
     margin = margins(Q, lam)
