@@ -13,10 +13,13 @@ of the same global polynomial (:func:`._legendre.piece_maps`; on a piece the pow
 does not cancel the way the global one does on long chains). The constraints
 ``c(y) = 0`` are the end errors of ``xi3..xin`` and their derivatives, computed by the
 triangular recursion of the plan's own flow (multiply by ``alpha``, integrate ``k`` times
-from the piece's start state), piece after piece, with jets: every polynomial coefficient
-carries its gradient and, when asked, its Hessian in ``y``, vectorised over points.
-States are carried in the local derivatives ``h**d d^d/ds^d`` (``h = 1 / P``), the units
-in which the pieces join.
+from the piece's start state), with jets: every polynomial coefficient carries its
+gradient and, when asked, its Hessian in ``y`` (packed: every state is linear in ``b``,
+so only the ``aa`` and ``ab`` blocks are carried), vectorised over points. The recursion
+runs one coordinate at a time on every piece at once: the start values of a piece enter
+``xi_j`` only through its Taylor part, so the start values of all pieces follow from the
+end values of the integrated parts by one linear map. States are carried in the local
+derivatives ``h**d d^d/ds^d`` (``h = 1 / P``), the units in which the pieces join.
 """
 
 from __future__ import annotations
@@ -24,7 +27,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import cast
 
 import numpy as np
 import numpy.typing as npt
@@ -62,24 +64,43 @@ class ChainValues:
         return np.asarray(np.einsum("si,sipq->spq", np.asarray(lam), self.H), dtype=np.float64)
 
 
+#: Multiply-adds of one matrix product below which OpenBLAS keeps to one thread; products
+#: are cut into pieces of at most this size (threads cost ~100 times the arithmetic of
+#: these small products on a loaded machine).
+_GEMM_LIMIT = 1 << 18
+
+
 @lru_cache(maxsize=64)
-def _gather_index(rows: int, width: int, pad: int) -> npt.NDArray[np.intp]:
-    """``idx[i, j] = i - j`` where ``0 <= i - j < pad``, else ``pad`` (a zero entry)."""
-    i = np.arange(rows)[:, None] - np.arange(width)[None, :]
+def _band_index(width: int, rows: int, pad: int) -> npt.NDArray[np.intp]:
+    """``idx[j, i] = i - j`` where ``0 <= i - j < pad``, else ``pad`` (a zero entry), shape
+    (width, rows): ``x_padded[..., idx]`` is the band matrix with ``(v @ band)[i] = sum_j
+    v[j] x[i - j]`` (the polynomial product of ``v`` with the coefficients ``x``)."""
+    i = np.arange(rows)[None, :] - np.arange(width)[:, None]
     out = np.where((i >= 0) & (i < pad), i, pad)
     out.setflags(write=False)
     return out
 
 
-def _banded(x: FloatArray, width: int) -> FloatArray:
-    """``out[r, i, j, ...] = x[r, i - j, ...]`` (zero outside): (R, D + width - 1, width, ...).
+def _band(x: FloatArray, width: int) -> FloatArray:
+    """Band matrices of the coefficients ``x`` (..., K): shape (..., width, width + K - 1)."""
+    K = x.shape[-1]
+    padded = np.concatenate([x, np.zeros((*x.shape[:-1], 1))], axis=-1)
+    return np.asarray(padded[..., _band_index(width, width + K - 1, K)], dtype=np.float64)
 
-    ``out @ g`` is the polynomial product of the coefficients ``x`` with the ``width``
-    coefficients ``g``.
-    """
-    R, D = x.shape[:2]
-    padded = np.concatenate([x, np.zeros((R, 1, *x.shape[2:]))], axis=1)
-    return np.asarray(padded[:, _gather_index(D + width - 1, width, D)], dtype=np.float64)
+
+def _product(x: FloatArray, band: FloatArray) -> FloatArray:
+    """``x @ band`` (matrices in the last two axes, leading axes broadcast), in blocks of
+    rows of ``x`` that keep every BLAS call on one thread."""
+    C, D = x.shape[-2:]
+    E = band.shape[-1]
+    step = max(1, _GEMM_LIMIT // max(1, D * E))
+    if step >= C:
+        return np.asarray(x @ band, dtype=np.float64)
+    lead = np.broadcast_shapes(x.shape[:-2], band.shape[:-2])
+    out = np.empty((*lead, C, E))
+    for c in range(0, C, step):
+        out[..., c : c + step, :] = x[..., c : c + step, :] @ band
+    return out
 
 
 @lru_cache(maxsize=64)
@@ -108,70 +129,171 @@ def _taylor_factors(order: int) -> FloatArray:
     return out
 
 
-class _Jet:
-    """Polynomial coefficients (or values) with gradients and Hessians (either may be None).
+@dataclass(frozen=True, eq=False)
+class _Layout:
+    """Channels of a jet: the value, the gradient ``(y_a, y_b)`` (``2 m``), and the Hessian
+    packed: every state is linear in ``b``, so its ``bb`` block vanishes; the ``aa`` block
+    by its upper triangle ``(p <= q)``, the ``ab`` block whole (``ab[q, p]``: row ``b_q``,
+    column ``a_p``, channel ``aa_count + q m + p``).
 
-    ``v`` (R, D), ``g`` (R, D, N), ``h`` (R, D, N, N).
+    ``pair_first``, ``pair_second`` index the flattened cross products
+    ``conv(jet row, La_p)`` (rows: value, gradient) whose sums are the ``aa`` channels;
+    ``full`` maps ``(N, N)`` to packed channels (``n_hessian``: a zero).
     """
 
-    __slots__ = ("g", "h", "v")
+    m: int
+    n_channels: int
+    pair_first: npt.NDArray[np.intp]
+    pair_second: npt.NDArray[np.intp]
+    full: npt.NDArray[np.intp]
 
-    def __init__(self, v: FloatArray, g: FloatArray | None, h: FloatArray | None) -> None:
-        self.v, self.g, self.h = v, g, h
+    @property
+    def n_hessian(self) -> int:
+        return self.n_channels - 1 - 2 * self.m
 
-    def times(self, a: FloatArray, a_grad: FloatArray) -> _Jet:
-        """Product with ``alpha``: coefficients ``a`` (R, K), gradient ``a_grad`` (R, K, N)
-        independent of the point (``alpha`` is linear in the unknowns)."""
-        K = a.shape[1]
-        band_a = _banded(a[:, :, None], self.v.shape[1])[..., 0]  # (R, D + K - 1, D)
-        v = (band_a @ self.v[:, :, None])[:, :, 0]
-        g = h = None
-        if self.g is not None:
-            g = band_a @ self.g + _banded(self.v, K) @ a_grad
-            if self.h is not None:
-                R, D, N = self.g.shape
-                # The product as K shifted multiply-adds: one batched GEMM of this size
-                # (about 1e6 flops per point) goes to multithreaded BLAS, whose threads cost
-                # ~100 times the arithmetic on a loaded machine.
-                h = np.zeros((R, D + K - 1, N, N))
-                for s in range(K):
-                    h[:, s : s + D] += a[:, s, None, None, None] * self.h
-                cross = np.swapaxes(_banded(self.g, K), 2, 3) @ a_grad[:, None]
-                h += cross + np.swapaxes(cross, 2, 3)
-        return _Jet(v, g, h)
 
-    def integrated(self, order: int, scale: float, start: _Jet) -> _Jet:
-        """``scale`` times the ``order``-fold antiderivative from 0, plus the Taylor part
-        ``sum_d start_d r**d / d!`` of the start values ``start`` (a jet with ``D = order``)."""
-        fac = scale * _integration_factors(self.v.shape[1], order)
-        inv = _taylor_factors(order)
+@lru_cache(maxsize=32)
+def _layout(m: int, order: int) -> _Layout:
+    N = 2 * m
+    if order < 2:
+        none = np.zeros(0, dtype=np.intp)
+        return _Layout(m, 1 + N if order == 1 else 1, none, none, np.zeros((0, 0), np.intp))
+    p, q = np.triu_indices(m)
+    n_aa = p.size
+    n_hess = n_aa + m * m
+    # Cross rows: 0 the value, 1 + i the gradient entry i; flattened with the column p of La.
+    first = (1 + p) * m + q
+    second = (1 + q) * m + p
+    full = np.full((N, N), n_hess, dtype=np.intp)
+    aa = np.empty((m, m), dtype=np.intp)
+    aa[p, q] = np.arange(n_aa)
+    aa[q, p] = np.arange(n_aa)
+    full[:m, :m] = aa
+    ab = n_aa + np.arange(m)[:, None] * m + np.arange(m)[None, :]  # [b_q, a_p]
+    full[m:, :m] = ab
+    full[:m, m:] = ab.T
+    for arr in (first, second, full):
+        arr.setflags(write=False)
+    return _Layout(m, 1 + N + n_hess, first, second, full)
 
-        def one(x: FloatArray | None, x0: FloatArray | None) -> FloatArray | None:
-            if x is None:
-                return None
-            extra = (1,) * (x.ndim - 2)
-            out = np.empty((x.shape[0], x.shape[1] + order, *x.shape[2:]))
-            out[:, order:] = x * fac.reshape(-1, *extra)
-            if x0 is None:
-                out[:, :order] = 0.0
-            else:
-                out[:, :order] = x0 * inv.reshape(-1, *extra)
-            return out
 
-        v = one(self.v, start.v)
-        assert v is not None
-        return _Jet(v, one(self.g, start.g), one(self.h, start.h))
+@dataclass(frozen=True, eq=False)
+class _PieceTensors:
+    """Constants of the recursion for ``(K, P, k, n)``.
 
-    def end(self, order: int) -> _Jet:
-        """The derivatives ``0..order-1`` at ``r = 1`` (a jet with ``D = order``)."""
-        E = _end_weights(self.v.shape[1], order)
-        v = self.v @ E.T
-        g = None if self.g is None else np.einsum("dm,rmp->rdp", E, self.g)
-        h = None
-        if self.h is not None:
-            R, D, N, _ = self.h.shape
-            h = (E @ self.h.reshape(R, D, N * N)).reshape(R, order, N, N)
-        return _Jet(v, g, h)
+    ``LT`` (K, P K): ``a @ LT`` are the coefficients of ``alpha`` on every piece (``K`` per
+    piece); ``top_grad`` (P, 1, m, K + k): the integrated gradient of ``beta`` in ``y_b``;
+    per state ``j`` (``D_j`` coefficients of ``xi_{j+2}``'s
+    factor): ``cross[j]`` (P, D_j, m (D_j + K - 1)), the products of a polynomial with the
+    columns of ``dA/dy_a`` on every piece; ``fac[j]`` the integration factors times
+    ``h**k``; ``end_T[j]`` the end weights (transposed) of the integrated part.
+    ``from_ends`` (P k, (P + 1) k) and ``from_start`` (k, (P + 1) k): the start values of
+    pieces ``0..P`` (``P``: the end) from the end values of the integrated parts of
+    pieces ``0..P-1`` and from the start values of the first piece.
+    """
+
+    LT: FloatArray
+    top_grad: FloatArray
+    cross: tuple[FloatArray, ...]
+    fac_top: FloatArray
+    fac: tuple[FloatArray, ...]
+    end_T: tuple[FloatArray, ...]
+    widths: tuple[int, ...]
+    from_ends: FloatArray
+    from_start: FloatArray
+
+
+@lru_cache(maxsize=32)
+def _piece_tensors(K: int, P: int, k: int, n: int) -> _PieceTensors:
+    local = piece_maps(K, P)
+    m = K - k
+    hk = (1.0 / P) ** k
+    widths = [K + k + j * (K - 1 + k) for j in range(n - 2)]  # coefficients of xi_{j+2}
+    LT = np.ascontiguousarray(np.transpose(local, (2, 0, 1)).reshape(K, P * K))
+    fac_top = hk * _integration_factors(K, k)
+    top_grad = np.zeros((P, 1, m, K + k))
+    top_grad[:, 0, :, k:] = np.swapaxes(local[:, :, k:], 1, 2) * fac_top
+    La = np.concatenate([local[:, :, k:], np.zeros((P, 1, m))], axis=1)  # (P, K + 1, m)
+    cross = []
+    for D in widths:
+        M = La[:, _band_index(D, D + K - 1, K)]  # (P, D, D + K - 1, m)
+        cross.append(np.ascontiguousarray(np.swapaxes(M, 2, 3)).reshape(P, D, -1))
+    fac = [hk * _integration_factors(D + K - 1, k) for D in widths]
+    end_T = [np.ascontiguousarray(_end_weights(D + K - 1 + k, k)[:, k:].T) for D in widths]
+    # Start values of piece q + 1 are the end values of piece q: s' = s M^T + e (rows), with
+    # M the end values of the Taylor part; so the start values of pieces 0..P are
+    # s_0 (M^T)^q + sum_{p < q} e_p (M^T)^(q - 1 - p) (entries q**i / i!, exact).
+    MT = (_end_weights(k, k) * _taylor_factors(k)).T
+    powers = [np.eye(k)]
+    for _ in range(P):
+        powers.append(powers[-1] @ MT)
+    from_start = np.hstack(powers)  # (k, (P + 1) k)
+    from_ends = np.zeros((P * k, (P + 1) * k))
+    for p in range(P):
+        for q in range(p + 1, P + 1):
+            from_ends[p * k : (p + 1) * k, q * k : (q + 1) * k] = powers[q - 1 - p]
+    for arr in (LT, top_grad, fac_top, *cross, *fac, *end_T, from_start, from_ends):
+        arr.setflags(write=False)
+    return _PieceTensors(
+        LT, top_grad, tuple(cross), fac_top, tuple(fac), tuple(end_T), tuple(widths),
+        from_ends, from_start,
+    )  # fmt: skip
+
+
+def _next_state(
+    x: FloatArray,
+    A: FloatArray,
+    ten: _PieceTensors,
+    j: int,
+    start: FloatArray,
+    lay: _Layout,
+    order: int,
+    hessian_zero: bool,
+) -> tuple[FloatArray, FloatArray]:
+    """The jet of ``xi_{j+3}`` on every piece from that of ``xi_{j+2}`` and its start.
+
+    On piece ``q``: ``h**k I^k[x alpha] + sum_d s_d r**d / d!`` with ``s`` the start
+    values, the end values of piece ``q - 1``. ``x`` (P, S, C, D) the jets of
+    ``xi_{j+2}``, ``A`` (P, S, K) the coefficients of ``alpha`` (linear in ``y_a``),
+    ``start`` (k,) the start values on the first piece (the same at every point, constant
+    in ``y``); ``hessian_zero``: the Hessian
+    channels of ``x`` vanish (``xi2`` is affine).
+
+    Returns
+    -------
+    poly : ndarray, shape (P, S, C, D + K - 1 + k)
+    end : ndarray, shape (S, C, k)
+        The values after the last piece.
+    """
+    P, S, C, D = x.shape
+    K = A.shape[-1]
+    k = start.shape[0]
+    E = D + K - 1
+    out = np.empty((P, S, C, k + E))
+    body = out[..., k:]
+    live = 1 + 2 * lay.m if hessian_zero and order == 2 else C
+    body[:, :, :live] = _product(x[:, :, :live], _band(A, D))
+    if live < C:
+        body[:, :, live:] = 0.0
+    if order >= 1:
+        m = lay.m
+        rows = 1 + 2 * m if order == 2 else 1
+        # Products of the value and gradient rows with the columns of dA/dy_a.
+        src = x[:, :, :rows].reshape(P, S * rows, D)
+        prod = _product(src, ten.cross[j]).reshape(P, S, rows * m, E)
+        body[:, :, 1 : 1 + m] += prod[:, :, :m]
+        if order == 2:
+            n_aa = lay.pair_first.size
+            hess = body[:, :, 1 + 2 * m :]
+            hess[:, :, :n_aa] += prod[:, :, lay.pair_first] + prod[:, :, lay.pair_second]
+            hess[:, :, n_aa:] += prod[:, :, (1 + m) * m :]
+    body *= ten.fac[j]
+    ends = _product(body, ten.end_T[j])  # (P, S, C, k): the integrated part's end values
+    flat = ends.transpose(1, 2, 0, 3).reshape(S * C, P * k)
+    starts = _product(flat, ten.from_ends).reshape(S, C, P + 1, k)
+    starts[:, 0] += (start @ ten.from_start).reshape(P + 1, k)
+    out[..., :k] = starts[:, :, :P].transpose(2, 0, 1, 3) * _taylor_factors(k)
+    return out, starts[:, :, P]
 
 
 @dataclass(frozen=True, eq=False)
@@ -182,7 +304,8 @@ class ChainProblem:
     ----------
     model : ChainedForm
     local : ndarray, shape (P, K, K)
-        Local power series of the basis on the ``P`` pieces (:func:`._legendre.piece_maps`).
+        Local power series of the basis on the ``P`` pieces: ``piece_maps(K, P)``
+        (:func:`._legendre.piece_maps`; the recursion's constants are cached by ``(K, P)``).
     w0, goal : ndarray, shape (k, n)
         Scaled start and goal states (derivatives in ``s``).
     a_fixed, b_fixed : ndarray, shape (k,)
@@ -247,56 +370,43 @@ class ChainProblem:
         k, n = self.model.order, self.model.length
         K, P = self.n_coefficients, self.n_pieces
         m = N // 2
-        h = 1.0 / P
-        hk = h**k
-        hd = h ** np.arange(k)
-        want_g, want_h = order >= 1, order >= 2
+        hd = (1.0 / P) ** np.arange(k)
+        order = min(int(order), 2)
+        lay = _layout(m, order)
+        C = lay.n_channels
+        ten = _piece_tensors(K, P, k, n)
+        inv = _taylor_factors(k)
         a, b = self.coefficients(y)
-        # Start states of xi3..xin in local derivatives (constants before the first piece).
-        states = []
-        for j in range(2, n):
-            states.append(
-                _Jet(
-                    np.broadcast_to(self.w0[:, j] * hd, (S, k)).copy(),
-                    np.zeros((S, k, N)) if want_g else None,
-                    np.zeros((S, k, N, N)) if want_h else None,
-                )
-            )
-        for q in range(P):
-            L = self.local[q]
-            A = a @ L.T
-            A_grad = np.zeros((K, N))
-            A_grad[:, :m] = L[:, k:]
-            A_grad_r = np.broadcast_to(A_grad, (S, K, N))
-            B_grad = np.zeros((K, N))
-            B_grad[:, m:] = L[:, k:]
-            x2 = _Jet(
-                self.xi2_start[q] + y @ self.xi2_gradient[q].T,
-                np.broadcast_to(self.xi2_gradient[q], (S, k, N)).copy() if want_g else None,
-                np.zeros((S, k, N, N)) if want_h else None,
-            )
-            top = _Jet(
-                b @ L.T,
-                np.broadcast_to(B_grad, (S, K, N)).copy() if want_g else None,
-                np.zeros((S, K, N, N)) if want_h else None,
-            )
-            poly = top.integrated(k, hk, x2)
-            new_states = []
-            for start in states:
-                poly = poly.times(A, A_grad_r).integrated(k, hk, start)
-                new_states.append(poly.end(k))
-            states = new_states
+        # alpha and beta on every piece (P, S, K); xi2 (P, S, k) at every piece's start.
+        A = (a @ ten.LT).reshape(S, P, K).swapaxes(0, 1)
+        B = (b @ ten.LT).reshape(S, P, K).swapaxes(0, 1)
+        x2 = self.xi2_start[:, None] + (y @ self.xi2_gradient.reshape(P * k, N).T).reshape(
+            S, P, k
+        ).swapaxes(0, 1)
+        # xi2 on every piece: the Taylor part of its start values and h**k I^k[beta].
+        poly = np.zeros((P, S, C, K + k))
+        poly[:, :, 0, :k] = x2 * inv
+        poly[:, :, 0, k:] = B * ten.fac_top
+        if order >= 1:
+            poly[:, :, 1 : 1 + N, :k] = np.swapaxes(self.xi2_gradient, 1, 2)[:, None] * inv
+            poly[:, :, 1 + m : 1 + N] += ten.top_grad
+        ends = []
+        for j in range(n - 2):
+            # Start states of xi3..xin in local derivatives (constants before the first piece).
+            start = self.w0[:, j + 2] * hd
+            poly, end = _next_state(poly, A, ten, j, start, lay, order, j == 0)
+            ends.append(end)
         undo = 1.0 / hd
-        c = np.concatenate(
-            [st.v * undo - self.goal[:, j + 2] for j, st in enumerate(states)], axis=1
-        )
+        final = np.concatenate(ends, axis=2) * np.tile(undo, n - 2)  # (S, C, (n - 2) k)
+        c = final[:, 0] - self.goal[:, 2:].T.reshape(-1)
         J = H = None
-        if want_g:
-            J = np.concatenate([cast(FloatArray, st.g) * undo[:, None] for st in states], axis=1)
-        if want_h:
-            H = np.concatenate(
-                [cast(FloatArray, st.h) * undo[:, None, None] for st in states], axis=1
+        if order >= 1:
+            J = np.ascontiguousarray(np.swapaxes(final[:, 1 : 1 + N], 1, 2))
+        if order == 2:
+            packed = np.concatenate(
+                [np.swapaxes(final[:, 1 + N :], 1, 2), np.zeros((S, final.shape[2], 1))], axis=2
             )
+            H = packed[:, :, lay.full]
         return ChainValues(c, J, H)
 
 

@@ -176,15 +176,15 @@ def feasible_points(
             damp = mu[run] * np.trace(JJ, axis1=1, axis2=2) / m
             d = -(Jt @ _solve(JJ + damp[:, None, None] * eye, cr)[:, :, None])[:, :, 0]
             trial = y[run] + d
-            ft = np.sum(problem.evaluate(trial, 0).c ** 2, axis=1)
+            # The Jacobian at every trial point at once: most steps are taken.
+            vals = problem.evaluate(trial, 1)
+            assert vals.J is not None
+            ft = np.sum(vals.c**2, axis=1)
             good = np.isfinite(ft) & (ft < f[run])
             y[run[good]] = trial[good]
             mu[run] = np.clip(np.where(good, mu[run] / 3.0, mu[run] * 4.0), 1e-12, 1e6)
-            if good.any():
-                moved = run[good]
-                vals = problem.evaluate(y[moved], 1)
-                assert vals.J is not None
-                c[moved], J[moved], f[moved] = vals.c, vals.J, np.sum(vals.c**2, axis=1)
+            moved = run[good]
+            c[moved], J[moved], f[moved] = vals.c[good], vals.J[good], ft[good]
     ok = np.isfinite(f) & (f <= tol * tol)
     out = y[ok]
     return np.asarray(out[np.argsort(np.sum(out * out, axis=1))], dtype=np.float64)
