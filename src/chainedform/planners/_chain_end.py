@@ -219,6 +219,10 @@ def end_state(
     return out
 
 
+#: The generated end map's message for a step that is neither ``u1`` nor ``u2``.
+_BAD_INPUT = '                f"moving_input must be 1 or 2, got {inp!r}"'
+
+
 @lru_cache(maxsize=32)
 def _shift_map(length: int) -> Callable[[list[float], Sequence[Step]], list[float]]:
     """The end map of steps on ``(xi1..xin)`` when a ``u1`` phase acts by ``exp(D N)``.
@@ -244,6 +248,3 @@ def _shift_map(length: int) -> Callable[[list[float], Sequence[Step]], list[floa
     scope: dict[str, Any] = {}
     exec(compile(source, f"<chain end map, length {length}>", "exec"), scope)
     return cast("Callable[[list[float], Sequence[Step]], list[float]]", scope["shift_map"])
-
-
-_BAD_INPUT = '                f"moving_input must be 1 or 2, got {inp!r}"'
