@@ -6,7 +6,12 @@ import argparse
 from typing import Any
 
 from ._common import check_output_dir, nonnegative_int
-from ._track import add_controller_arguments, flagged, replanning_from_args, weights_from_args
+from ._controller_args import (
+    add_controller_arguments,
+    flagged,
+    replanning_from_args,
+    weights_from_args,
+)
 
 __all__ = ["register"]
 
