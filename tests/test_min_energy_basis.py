@@ -110,7 +110,6 @@ def test_adaptive_basis_never_raises_the_energy_and_keeps_the_default_otherwise(
 def test_gain_indicator_is_exact_at_the_padded_point():
     z0 = np.concatenate([HARD_START, np.zeros(3)])[None]
     zf = np.concatenate([HARD_GOAL, np.zeros(3)])[None]
-    T = np.array([HARD_T])
     small = solve_length3(end_condition_maps(8, 2), z0, zf, HARD_T)
     big_maps = end_condition_maps(10, 2)
     big = reduce_batch(big_maps, z0, zf, HARD_T)
@@ -126,7 +125,7 @@ def test_gain_indicator_is_exact_at_the_padded_point():
     lam = small.lam[0]
     r = yp + lam @ (np.einsum("kab,b->ka", big.Q, yp) + big.f[0])
     assert np.abs(r[[0, 1, 2, 3, 4, 5, 8, 9, 10, 11, 12, 13]]).max() <= 1e-10
-    gain = basis_gain(big_maps, small.reduced, z0, T, small.y, small.lam, small.objective)
+    gain = basis_gain(big_maps, small.reduced, z0, HARD_T, small.y, small.lam) / small.objective
     assert gain[0] == pytest.approx(np.square(r).sum() / small.objective[0], rel=1e-9)
     # It predicts the true gain (1.0 to 1.15 times it on 1,200 problems).
     e8 = _energy(8, HARD_START, HARD_GOAL, HARD_T)

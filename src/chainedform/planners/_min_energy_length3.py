@@ -372,13 +372,12 @@ def basis_gain(
     big_maps: EndConditionMaps,
     small: ReducedBatch,
     z0: FloatArray,
-    duration: FloatArray,
+    duration: float,
     y: FloatArray,
     lam: FloatArray,
-    objective: FloatArray,
 ) -> FloatArray:
-    """The relative energy gain one Newton step in the larger basis ``big_maps`` predicts
-    from the optimum ``y`` of the smaller basis padded with zeros.
+    """The energy gain (times ``T**(2k - 1)``) one Newton step in the larger basis
+    ``big_maps`` predicts from the optimum ``y`` of the smaller basis padded with zeros.
 
     The bases are nested: padded, ``y`` gives the same inputs, so it satisfies the
     constraints of the larger basis (the fixed coefficients do not change), and its
@@ -396,36 +395,32 @@ def basis_gain(
         The ``S`` problems reduced in the smaller basis.
     z0 : ndarray, shape (S, 3 k)
         Their start states.
-    duration : ndarray, shape (S,)
+    duration : float
         ``T`` in s.
     y, lam : ndarray, shapes (S, 2 m), (S, k)
         Optimum and multipliers in the smaller basis.
-    objective : ndarray, shape (S,)
-        Its objective ``|y|**2 + offset``.
 
     Returns
     -------
     ndarray, shape (S,)
-        ``|r|**2 / objective``.
+        ``|r|**2``, to compare with the objective ``|y|**2 + offset``.
     """
     k = big_maps.order
     S, n = y.shape
     M = _gain_map(big_maps, n // 2 + k)
     w2 = z0.reshape(S, k, 3)[:, :, 1]
     if k > 1:
-        w2 = w2 * np.asarray(duration)[:, None] ** np.arange(k)
+        w2 = w2 * float(duration) ** np.arange(k)
     v = np.concatenate([y, small.a_fixed, small.b_fixed, w2], axis=1)
     r = (lam[:, None, :] @ (v @ M).reshape(S, k, -1))[:, 0]
-    with np.errstate(all="ignore"):
-        gain = np.where(objective > 0.0, np.square(r).sum(axis=1) / objective, 0.0)
-    return np.asarray(gain, dtype=np.float64)
+    return np.asarray(np.square(r).sum(axis=1), dtype=np.float64)
 
 
 def refine_basis(
     sol: Length3Solution,
     z0: ArrayLike,
     zf: ArrayLike,
-    duration: ArrayLike,
+    duration: float,
     big_maps: EndConditionMaps,
 ) -> tuple[np.ndarray, Length3Solution | None]:
     """The problems of ``sol`` whose optimum the larger basis ``big_maps``
@@ -441,7 +436,7 @@ def refine_basis(
         The ``N`` problems solved in the smaller basis.
     z0, zf : array_like, shape (N, 3 k)
         Their start and goal states.
-    duration : float or array_like, shape (N,)
+    duration : float
         ``T`` in s.
     big_maps : EndConditionMaps
         Maps of the larger basis (the same order).
@@ -455,13 +450,12 @@ def refine_basis(
     """
     z0 = np.asarray(z0, dtype=np.float64)
     zf = np.asarray(zf, dtype=np.float64)
-    T = np.broadcast_to(np.asarray(duration, dtype=np.float64), (z0.shape[0],))
-    gain = basis_gain(big_maps, sol.reduced, z0, T, sol.y, sol.lam, sol.objective)
-    idx = np.flatnonzero(sol.ok & (gain > BASIS_GAIN_RTOL))
+    gain = basis_gain(big_maps, sol.reduced, z0, duration, sol.y, sol.lam)
+    idx = np.flatnonzero(sol.ok & (gain > BASIS_GAIN_RTOL * sol.objective))
     if not idx.size:
         return idx, None
     R = idx.size
-    big = reduce_batch(big_maps, z0[idx], zf[idx], T[idx])
+    big = reduce_batch(big_maps, z0[idx], zf[idx], duration)
     Q, f, kappa = big.Q, big.f, big.kappa
     m = sol.y.shape[1] // 2
     yp = _padded(sol.y[idx], m, big.n_free // 2 - m)
