@@ -27,10 +27,11 @@ from numpy.typing import ArrayLike
 
 from .._validation import FloatArray, as_float_array
 from ..errors import ChartError
-from ..model import ChainedForm
+from ..model import SECOND_ORDER, ChainedForm
 
 __all__ = [
     "Glyph",
+    "SecondOrderBase",
     "SecondOrderVehicle",
     "Sketch",
     "SteeredVehicle",
@@ -161,6 +162,55 @@ class SecondOrderVehicle(Vehicle, Protocol):
     def chained_accelerations(self, q: ArrayLike, acc: ArrayLike) -> FloatArray:
         """``(xi1'', xi2'', xi3'')`` of states ``q`` with accelerations ``(x'', y'', th'')``."""
         ...
+
+
+class SecondOrderBase:
+    """What the second-order vehicles share: their model, their parameters, and the
+    chained inputs of physical inputs through the exact tangent map.
+
+    A subclass (a frozen parameter dataclass) defines ``dynamics`` and
+    ``_chained_accelerations(q, acc)`` on validated arrays.
+    """
+
+    @property
+    def model(self) -> ChainedForm:
+        """The second-order chained form, ``ChainedForm(order=2, length=3)``."""
+        return SECOND_ORDER
+
+    def params(self) -> dict[str, float]:
+        """Constructor parameters as a dict."""
+        return params_of(self)
+
+    def dynamics(self, q: ArrayLike, f: ArrayLike) -> FloatArray:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def _chained_accelerations(
+        self, q: FloatArray, acc: FloatArray
+    ) -> FloatArray:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def chained_accelerations(self, q: ArrayLike, acc: ArrayLike) -> FloatArray:
+        """``(xi1'', xi2'', xi3'')`` of physical states ``q`` with accelerations ``acc``.
+
+        Parameters
+        ----------
+        q : array_like, shape (..., 6)
+            Physical states.
+        acc : array_like, shape (..., 3)
+            ``(x'', y'', th'')`` in m/s^2, m/s^2, rad/s^2.
+
+        Returns
+        -------
+        ndarray, shape (..., 3)
+            Second derivatives of the chained coordinates (the exact tangent map).
+        """
+        return self._chained_accelerations(check_physical(q, "q"), check_accelerations(acc))
+
+    def inputs_to_chained(self, q: ArrayLike, f: ArrayLike) -> FloatArray:
+        """Chained inputs ``u = (xi1'', xi2'')`` under physical inputs ``f`` in states ``q``."""
+        q = check_physical(q, "q")
+        f = check_inputs(f, "f")
+        return self.chained_accelerations(q, self.dynamics(q, f)[..., 3:])[..., :2]
 
 
 @runtime_checkable

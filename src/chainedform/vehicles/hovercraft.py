@@ -23,16 +23,14 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._validation import FloatArray, positive_float
-from ..model import SECOND_ORDER, ChainedForm
 from ._base import (
     Glyph,
+    SecondOrderBase,
     Sketch,
     angle_acceleration,
-    check_accelerations,
     check_chained,
     check_inputs,
     check_physical,
-    params_of,
     rotation,
     tan_acceleration,
 )
@@ -41,7 +39,7 @@ __all__ = ["Hovercraft"]
 
 
 @dataclass(frozen=True)
-class Hovercraft:
+class Hovercraft(SecondOrderBase):
     """A planar hovercraft with surge thrust through its centre of mass and a yaw torque.
 
     Defaults describe a small laboratory hovercraft.
@@ -75,18 +73,9 @@ class Hovercraft:
             )
 
     @property
-    def model(self) -> ChainedForm:
-        """The second-order chained form, ``ChainedForm(order=2, length=3)``."""
-        return SECOND_ORDER
-
-    @property
     def size(self) -> float:
         """Hull length in m."""
         return self.length
-
-    def params(self) -> dict[str, float]:
-        """Constructor parameters as a dict."""
-        return params_of(self)
 
     def dynamics(self, q: ArrayLike, f: ArrayLike) -> FloatArray:
         """``dq/dt`` of ``m x'' = F cos th, m y'' = F sin th, J th'' = tau``; shape ``(..., 6)``."""
@@ -128,35 +117,14 @@ class Hovercraft:
         q[..., 5] = z[..., 4] / (1.0 + z[..., 1] ** 2)
         return q
 
-    def chained_accelerations(self, q: ArrayLike, acc: ArrayLike) -> FloatArray:
-        """``(xi1'', xi2'', xi3'')`` of physical states ``q`` with accelerations ``acc``.
-
-        Parameters
-        ----------
-        q : array_like, shape (..., 6)
-            Physical states.
-        acc : array_like, shape (..., 3)
-            ``(x'', y'', th'')`` in m/s^2, m/s^2, rad/s^2.
-
-        Returns
-        -------
-        ndarray, shape (..., 3)
-            Second derivatives of the chained coordinates (the exact tangent map).
-        """
-        q = check_physical(q, "q")
-        acc = check_accelerations(acc)
+    def _chained_accelerations(self, q: FloatArray, acc: FloatArray) -> FloatArray:
+        # the exact tangent map (see SecondOrderBase.chained_accelerations)
         th, th_d = q[..., 2], q[..., 5]
         out = np.empty((*np.broadcast_shapes(q.shape[:-1], acc.shape[:-1]), 3))
         out[..., 0] = acc[..., 0]
         out[..., 1] = tan_acceleration(th, th_d, acc[..., 2])
         out[..., 2] = acc[..., 1]
         return out
-
-    def inputs_to_chained(self, q: ArrayLike, f: ArrayLike) -> FloatArray:
-        """Chained inputs ``u = (xi1'', xi2'')`` under physical inputs ``f`` in states ``q``."""
-        q = check_physical(q, "q")
-        f = check_inputs(f, "f")
-        return self.chained_accelerations(q, self.dynamics(q, f)[..., 3:])[..., :2]
 
     def inputs_from_chained(self, z: ArrayLike, u: ArrayLike) -> FloatArray:
         """``F = m u1 / cos th``, ``tau = J (cos^2(th) u2 - 2 tan(th) th'^2)``."""

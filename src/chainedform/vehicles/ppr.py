@@ -31,16 +31,14 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._validation import FloatArray, finite_float, nonzero_float, positive_float
-from ..model import SECOND_ORDER, ChainedForm
 from ._base import (
     Glyph,
+    SecondOrderBase,
     Sketch,
     angle_acceleration,
-    check_accelerations,
     check_chained,
     check_inputs,
     check_physical,
-    params_of,
     rotation,
     tan_acceleration,
 )
@@ -51,7 +49,7 @@ _ROD = 0.5  # default link-3 length in m: a uniform rod
 
 
 @dataclass(frozen=True)
-class PPRArm:
+class PPRArm(SecondOrderBase):
     """A PPR manipulator whose revolute joint is passive.
 
     The defaults are a uniform rod of length ``L = 0.5`` m and mass 1 kg as link 3
@@ -114,18 +112,9 @@ class PPRArm:
         return (self.inertia3 + self.m3 * self.d**2) / (self.m3 * self.d)
 
     @property
-    def model(self) -> ChainedForm:
-        """The second-order chained form, ``ChainedForm(order=2, length=3)``."""
-        return SECOND_ORDER
-
-    @property
     def size(self) -> float:
         """Length of link 3 in m."""
         return self.length
-
-    def params(self) -> dict[str, float]:
-        """Constructor parameters as a dict."""
-        return params_of(self)
 
     def mass_matrix(self, q: ArrayLike) -> FloatArray:
         """``M(q)``, shape ``(..., 3, 3)``."""
@@ -191,23 +180,8 @@ class PPRArm:
         q[..., 5] = th_d
         return q
 
-    def chained_accelerations(self, q: ArrayLike, acc: ArrayLike) -> FloatArray:
-        """``(xi1'', xi2'', xi3'')`` of physical states ``q`` with accelerations ``acc``.
-
-        Parameters
-        ----------
-        q : array_like, shape (..., 6)
-            Physical states.
-        acc : array_like, shape (..., 3)
-            ``(x'', y'', th'')`` in m/s^2, m/s^2, rad/s^2.
-
-        Returns
-        -------
-        ndarray, shape (..., 3)
-            Second derivatives of the chained coordinates (the exact tangent map).
-        """
-        q = check_physical(q, "q")
-        acc = check_accelerations(acc)
+    def _chained_accelerations(self, q: FloatArray, acc: FloatArray) -> FloatArray:
+        # the exact tangent map (see SecondOrderBase.chained_accelerations)
         k = self.percussion_distance
         th, th_d = q[..., 2], q[..., 5]
         c, s = np.cos(th), np.sin(th)
@@ -216,12 +190,6 @@ class PPRArm:
         out[..., 1] = tan_acceleration(th, th_d, acc[..., 2])
         out[..., 2] = acc[..., 1] + k * c * acc[..., 2] - k * s * th_d**2
         return out
-
-    def inputs_to_chained(self, q: ArrayLike, f: ArrayLike) -> FloatArray:
-        """Chained inputs ``u = (xi1'', xi2'')`` under physical inputs ``f`` in states ``q``."""
-        q = check_physical(q, "q")
-        f = check_inputs(f, "f")
-        return self.chained_accelerations(q, self.dynamics(q, f)[..., 3:])[..., :2]
 
     def inputs_from_chained(self, z: ArrayLike, u: ArrayLike) -> FloatArray:
         """Joint forces ``(F1, F2)`` realising ``u``: accelerations, then rows 1-2 of the model."""

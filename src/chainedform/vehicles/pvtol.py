@@ -25,16 +25,14 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._validation import FloatArray, finite_float, positive_float
-from ..model import SECOND_ORDER, ChainedForm
 from ._base import (
     Glyph,
+    SecondOrderBase,
     Sketch,
     angle_acceleration,
-    check_accelerations,
     check_chained,
     check_inputs,
     check_physical,
-    params_of,
     rotation,
     tan_acceleration,
 )
@@ -43,7 +41,7 @@ __all__ = ["PVTOL"]
 
 
 @dataclass(frozen=True)
-class PVTOL:
+class PVTOL(SecondOrderBase):
     """A planar VTOL aircraft in zero gravity.
 
     Parameters
@@ -70,18 +68,9 @@ class PVTOL:
         object.__setattr__(self, "span", positive_float(self.span, "PVTOL.span"))
 
     @property
-    def model(self) -> ChainedForm:
-        """The second-order chained form, ``ChainedForm(order=2, length=3)``."""
-        return SECOND_ORDER
-
-    @property
     def size(self) -> float:
         """Wing span in m."""
         return self.span
-
-    def params(self) -> dict[str, float]:
-        """Constructor parameters as a dict."""
-        return params_of(self)
 
     def dynamics(self, q: ArrayLike, f: ArrayLike) -> FloatArray:
         """``dq/dt`` of the gravity-free PVTOL; shape ``(..., 6)``."""
@@ -131,23 +120,8 @@ class PVTOL:
         q[..., 5] = th_d
         return q
 
-    def chained_accelerations(self, q: ArrayLike, acc: ArrayLike) -> FloatArray:
-        """``(xi1'', xi2'', xi3'')`` of physical states ``q`` with accelerations ``acc``.
-
-        Parameters
-        ----------
-        q : array_like, shape (..., 6)
-            Physical states.
-        acc : array_like, shape (..., 3)
-            ``(x'', y'', th'')`` in m/s^2, m/s^2, rad/s^2.
-
-        Returns
-        -------
-        ndarray, shape (..., 3)
-            Second derivatives of the chained coordinates (the exact tangent map).
-        """
-        q = check_physical(q, "q")
-        acc = check_accelerations(acc)
+    def _chained_accelerations(self, q: FloatArray, acc: FloatArray) -> FloatArray:
+        # the exact tangent map (see SecondOrderBase.chained_accelerations)
         e = self.eps
         th, th_d = q[..., 2], q[..., 5]
         c, s = np.cos(th), np.sin(th)
@@ -156,12 +130,6 @@ class PVTOL:
         out[..., 1] = -tan_acceleration(th, th_d, acc[..., 2])
         out[..., 2] = acc[..., 0] - e * c * acc[..., 2] + e * s * th_d**2
         return out
-
-    def inputs_to_chained(self, q: ArrayLike, f: ArrayLike) -> FloatArray:
-        """Chained inputs ``u = (xi1'', xi2'')`` under physical inputs ``f`` in states ``q``."""
-        q = check_physical(q, "q")
-        f = check_inputs(f, "f")
-        return self.chained_accelerations(q, self.dynamics(q, f)[..., 3:])[..., :2]
 
     def inputs_from_chained(self, z: ArrayLike, u: ArrayLike) -> FloatArray:
         """``v1 = u1 / cos th + eps th'^2``, ``v2 = -cos^2(th) u2 - 2 tan(th) th'^2``."""
