@@ -92,6 +92,8 @@ BASIS_GAIN_RTOL = 2e-4
 #: not zero the optimum sits just off the boundary, where Newton from the boundary itself
 #: (``H`` singular) can go astray.
 _DUAL_RADII = (1.0, 0.98, 1.02)
+_DUAL_SCALES = np.array(_DUAL_RADII * 2)
+_DUAL_SIGNS = np.repeat([1.0, -1.0], len(_DUAL_RADII))
 
 
 @dataclass(frozen=True, eq=False)
@@ -152,12 +154,12 @@ def _dual_rows(
         np.maximum(0.0, -np.sum(q_d * kp, axis=1)) / np.maximum(np.sum(q_d * q_d, axis=1), 1e-300)
     )
     y_d = null_d * t[:, None]
-    R = len(_DUAL_RADII)
-    radii = np.array(_DUAL_RADII)
-    pid6 = np.concatenate([np.tile(pid, R), np.tile(pid, R)])
-    lam6 = np.concatenate([np.concatenate([lam_d * r for r in radii])] * 2)
-    y6 = np.concatenate([np.tile(y_d, (R, 1)), -np.tile(y_d, (R, 1))])
+    # Blocks: radius r lam_d with +y_d for r in _DUAL_RADII, then the same with -y_d (the
+    # products by 1 and -1 are exact).
+    pid6 = np.tile(pid, 2 * len(_DUAL_RADII))
     order = np.argsort(pid6, kind="stable")
+    lam6 = (_DUAL_SCALES[:, None, None] * lam_d).reshape(-1, lam_d.shape[1])
+    y6 = (_DUAL_SIGNS[:, None, None] * y_d).reshape(-1, y_d.shape[1])
     return pid6[order], lam6[order], y6[order]
 
 
