@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 import chainedform as cf
+from chainedform.planners import _min_energy_length3 as l3_module
 from chainedform.planners._legendre import end_condition_maps, end_state
 from chainedform.planners._min_energy_length3 import (
     BASIS_GAIN_RTOL,
@@ -180,3 +181,20 @@ def test_batch_with_refined_problems_equals_the_scalar_plans():
             np.testing.assert_allclose(s1.u1[:M], s2.u1, rtol=1e-12, atol=1e-12)
             np.testing.assert_allclose(s1.u2[:M], s2.u2, rtol=1e-12, atol=1e-12)
     assert [batch[i].meta.get("n_coefficients") for i in range(2)] == [10, 8]
+
+
+def test_the_ladder_climbs_to_the_largest_basis(monkeypatch):
+    # With no gain threshold every step refines: 8 -> 10 -> 12, each from the padded optimum
+    # of the previous basis, ending at the optimum of the largest basis.
+    monkeypatch.setattr(l3_module, "BASIS_GAIN_RTOL", 0.0)
+    z0 = np.array([[3.0, 0.5, 1.0, 0, 0, 0], [*HARD_START, 0, 0, 0], [0.5, -1.0, 2.0, 0.1, 0, 0]])
+    zf = np.array([[0.0] * 6, [*HARD_GOAL, 0, 0, 0], [-1.0, 0.5, 0.0, 0, 0, 0]])
+    batch = cf.plan(z0, zf, method="min_energy", total_duration=HARD_T)
+    for i in range(3):
+        plan = cf.plan(z0[i], zf[i], method="min_energy", total_duration=HARD_T)
+        fixed = cf.plan(z0[i], zf[i], method="min_energy", total_duration=HARD_T, n_coefficients=12)
+        assert plan.meta["n_coefficients"] == batch[i].meta["n_coefficients"] == 12
+        assert plan.meta["energy"] == pytest.approx(fixed.meta["energy"], rel=1e-9)
+        assert batch[i].meta["energy"] == pytest.approx(plan.meta["energy"], rel=1e-12)
+        assert plan.meta["lower_bound"] <= plan.meta["energy"] * (1.0 + 1e-12)
+    assert batch.u1.shape[2] == 12

@@ -232,14 +232,18 @@ def _refinements(
     their padded optimum, and so on up to :data:`MAX_COEFFICIENTS`.
     """
     out: list[tuple[int, np.ndarray, Length3Solution]] = []
-    index = np.arange(z0.shape[0])
     while K + BASIS_STEP <= MAX_COEFFICIENTS:
         K += BASIS_STEP
-        moved, new = refine_basis(sol, z0[index], zf[index], T, end_condition_maps(K, k))
+        if out:
+            index = out[-1][1]
+            moved, new = refine_basis(sol, z0[index], zf[index], T, end_condition_maps(K, k))
+            moved = index[moved]
+        else:
+            moved, new = refine_basis(sol, z0, zf, T, end_condition_maps(K, k))
         if new is None:
             break
-        index, sol = index[moved], new
-        out.append((K, index, sol))
+        sol = new
+        out.append((K, moved, sol))
     return out
 
 
