@@ -11,16 +11,7 @@ import numpy as np
 import pytest
 
 import chainedform as cf
-from chainedform.cli import main
-
-
-def run(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, str, str]:
-    try:
-        code = main(list(args))
-    except SystemExit as exc:  # argparse errors
-        code = int(exc.code or 0)
-    out, err = capsys.readouterr()
-    return code, out, err
+from cli_runner import run
 
 
 def test_reproduce_prints_the_table_and_writes_the_figure(

@@ -19,6 +19,7 @@ import chainedform as cf
 from chainedform import cli
 from chainedform.cli import _plan
 from chainedform.cli import main as cli_main
+from cli_runner import run
 
 PLAN = ("plan", "--start", "3,0.5,1", "--goal", "0,0,0")
 VEHICLE = ("vehicle", "hovercraft", "--start", "1,1,0", "--goal", "0,0,0")
@@ -40,15 +41,6 @@ OUTPUTS = [
     (TRACK, "--plot", "t.png"),
     (TRACK, "--animate", "t.gif"),
 ]
-
-
-def run(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, str, str]:
-    try:
-        code = cli_main(list(args))
-    except SystemExit as exc:  # argparse errors
-        code = int(exc.code or 0)
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def one_line(err: str) -> str:

@@ -15,11 +15,11 @@ from PIL import Image
 
 import chainedform as cf
 from chainedform import ChainedForm
-from chainedform.cli import main
 from chainedform.cli._common import parse_option, state_from_numbers
 from chainedform.planners import methods_supporting
 from chainedform.vehicles import load_trajectory
 from chainedform.vehicles.planning import default_method
+from cli_runner import run
 
 UNI, CAR = ChainedForm(1, 3), ChainedForm(1, 4)
 needs_uni = pytest.mark.skipif(not methods_supporting(UNI), reason="no planner for (1, 3)")
@@ -29,15 +29,6 @@ ANCHOR = "murray_sastry"
 needs_anchor = pytest.mark.skipif(
     ANCHOR not in methods_supporting(CAR), reason=f"{ANCHOR} does not plan for (1, 4)"
 )
-
-
-def run(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, str, str]:
-    try:
-        code = main(list(args))
-    except SystemExit as exc:  # argparse errors
-        code = int(exc.code or 0)
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def _number(out: str, after: str) -> float:

@@ -85,16 +85,17 @@ def _ragged_batch(model: cf.ChainedForm, profile: cf.Profile, n: int = 120) -> c
     )
 
 
-@pytest.mark.parametrize(
-    ("model", "profile"),
-    [
-        (cf.SECOND_ORDER, cf.Sinusoid()),
-        (cf.ChainedForm(1, 4), cf.Sinusoid()),
-        (cf.ChainedForm(3, 3), cf.BangBang()),
-        (cf.ChainedForm(2, 4), cf.MinimumEnergy()),
-    ],
-    ids=str,
-)
+#: Models and profiles of the batch tests: every order, chains of length 3 and 4.
+BATCH_CASES = [
+    (cf.SECOND_ORDER, cf.Sinusoid()),
+    (cf.ChainedForm(1, 4), cf.Sinusoid()),
+    (cf.ChainedForm(3, 4), cf.Sinusoid()),
+    (cf.ChainedForm(3, 3), cf.BangBang()),
+    (cf.ChainedForm(2, 4), cf.MinimumEnergy()),
+]
+
+
+@pytest.mark.parametrize(("model", "profile"), BATCH_CASES, ids=str)
 def test_batch_states_on_ragged_windows_equal_each_plan(
     model: cf.ChainedForm, profile: cf.Profile
 ) -> None:
@@ -163,16 +164,7 @@ def _states_per_plan(batch: cf.BatchPlan | cf.PolynomialBatchPlan, t: np.ndarray
         np.testing.assert_allclose(states[i][inside], ref, rtol=0, atol=1e-12 * scale)
 
 
-@pytest.mark.parametrize(
-    ("model", "profile"),
-    [
-        (cf.SECOND_ORDER, cf.Sinusoid()),
-        (cf.ChainedForm(3, 4), cf.Sinusoid()),
-        (cf.ChainedForm(3, 3), cf.BangBang()),
-        (cf.ChainedForm(2, 4), cf.MinimumEnergy()),
-    ],
-    ids=str,
-)
+@pytest.mark.parametrize(("model", "profile"), BATCH_CASES, ids=str)
 def test_batch_states_with_shared_durations_equal_each_plan(
     model: cf.ChainedForm, profile: cf.Profile
 ) -> None:
