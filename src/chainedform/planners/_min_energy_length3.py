@@ -20,7 +20,7 @@ is the case ``N = 1``: the scalar and the batch planner run this same code.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 
 import numpy as np
@@ -63,6 +63,7 @@ __all__ = [
     "basis_gain",
     "refine_basis",
     "solve_length3",
+    "with_bound",
 ]
 
 #: Newton iterations of stage 1 (origin and dual-direction starts, stopped at a certified
@@ -208,9 +209,16 @@ def _main_rows(
 
 
 def solve_length3(
-    maps: EndConditionMaps, z0: ArrayLike, zf: ArrayLike, duration: ArrayLike
+    maps: EndConditionMaps,
+    z0: ArrayLike,
+    zf: ArrayLike,
+    duration: ArrayLike,
+    *,
+    bound: bool = True,
 ) -> Length3Solution:
-    """The staged search (module docstring) for states ``z0``, ``zf`` of shape (N, 3 k)."""
+    """The staged search (module docstring) for states ``z0``, ``zf`` of shape (N, 3 k).
+
+    Without ``bound`` the lower bounds are left NaN (:func:`with_bound` adds them)."""
     reduced = reduce_batch(maps, z0, zf, duration)
     Q, f, kappa = reduced.Q, reduced.f, reduced.kappa
     N, n, k = len(reduced), reduced.n_free, maps.order
@@ -250,11 +258,11 @@ def solve_length3(
     if not left.size:  # every problem certified in stage 1
         n_converged = np.bincount(pid1[one.status == CONVERGED], minlength=N)
         objective = np.square(y).sum(axis=1) + reduced.offset
-        lower = np.minimum(dual_bound(maps, reduced, y, lam, margin, done), objective)
-        return Length3Solution(
-            reduced, done, y, lam, objective, residual, margin, lower, stage, n_starts,
-            n_converged,
+        sol = Length3Solution(
+            reduced, done, y, lam, objective, residual, margin, np.full(N, np.nan), stage,
+            n_starts, n_converged,
         )  # fmt: skip
+        return with_bound(maps, sol) if bound else sol
     # Stage 2: new starts, plus the unfinished rows of stage 1 with their budget left.
     carry = (one.status == EXHAUSTED) & ~done[pid1]
     pid2, lam2, y2 = _main_rows(maps, reduced, left)
@@ -318,10 +326,32 @@ def solve_length3(
         margin[sel] = margins(Q, lam[sel])
     objective = np.square(y).sum(axis=1) + reduced.offset
     # The plan's own energy bounds the optimum from above: a bound above it is rounding.
-    lower = np.minimum(dual_bound(maps, reduced, y, lam, margin, ok), objective)
-    return Length3Solution(
-        reduced, ok, y, lam, objective, residual, margin, lower, stage, n_starts, n_converged
+    sol = Length3Solution(
+        reduced, ok, y, lam, objective, residual, margin, np.full(N, np.nan), stage, n_starts,
+        n_converged,
+    )  # fmt: skip
+    return with_bound(maps, sol) if bound else sol
+
+
+def with_bound(
+    maps: EndConditionMaps, sol: Length3Solution, rows: np.ndarray | None = None
+) -> Length3Solution:
+    """``sol`` with the dual lower bounds of problems ``rows`` (default all) filled in
+    (:func:`._min_energy_bound.dual_bound`, at most the objective: a bound above the plan's
+    own energy is rounding)."""
+    if rows is None:
+        red, y, lam, margin, ok = sol.reduced, sol.y, sol.lam, sol.margin, sol.ok
+        lower = np.minimum(dual_bound(maps, red, y, lam, margin, ok), sol.objective)
+        return replace(sol, lower_bound=lower)
+    r = sol.reduced
+    red = ReducedBatch(r.Q, r.f[rows], r.kappa[rows], r.offset[rows], r.a_fixed[rows],
+                       r.b_fixed[rows])  # fmt: skip
+    out = sol.lower_bound.copy()
+    out[rows] = np.minimum(
+        dual_bound(maps, red, sol.y[rows], sol.lam[rows], sol.margin[rows], sol.ok[rows]),
+        sol.objective[rows],
     )
+    return replace(sol, lower_bound=out)
 
 
 def _polished_certified(

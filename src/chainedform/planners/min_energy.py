@@ -62,7 +62,7 @@ from ..problem import Problem
 from ._capabilities import Capabilities, ModelSet
 from ._legendre import end_condition_maps, piece_maps
 from ._min_energy_bound import GAP_TOL, relative_gap
-from ._min_energy_length3 import Length3Solution, refine_basis, solve_length3
+from ._min_energy_length3 import Length3Solution, refine_basis, solve_length3, with_bound
 from ._min_energy_long import LONG_CHAIN_PIECES, solve_long_chain
 from ._registry import plan as _plan
 from ._registry import register_planner
@@ -280,13 +280,15 @@ def _solve(problem: Problem, K: int, adaptive: bool) -> Plan | PolynomialBatchPl
     meta: dict[str, Any] = {"method": "min_energy", "goal": zf.tolist(), "total_duration": T,
                             "n_coefficients": K}  # fmt: skip
     if model.length == 3:
-        sol = solve_length3(maps, z0[None], zf[None], T)
+        sol = solve_length3(maps, z0[None], zf[None], T, bound=not adaptive)
         if not sol.ok[0]:
             raise SolverError(_fail_message(model, z0, zf, T, K))
         grown = _refinements(sol, z0[None], zf[None], T, K, k) if adaptive else []
         if grown:
             K, _, sol = grown[-1]
             meta["n_coefficients"] = K
+        elif adaptive:
+            sol = with_bound(maps, sol)
         cols = _length3_columns(sol, T, k)
         a, b = sol.reduced.coefficients(sol.y)
         for key, value in cols.items():
@@ -358,7 +360,7 @@ def _solve_batch(problem: Problem, K: int, T: float, adaptive: bool) -> Polynomi
     maps = end_condition_maps(K, k)
     P = _pieces(model)
     run = np.flatnonzero(~empty)
-    sol = solve_length3(maps, z0[run], zf[run], T)
+    sol = solve_length3(maps, z0[run], zf[run], T, bound=not adaptive)
     if not sol.ok.all():
         bad = run[~sol.ok]
         raise SolverError(
@@ -367,10 +369,16 @@ def _solve_batch(problem: Problem, K: int, T: float, adaptive: bool) -> Polynomi
             f"{', ...' if bad.size > 10 else ''}); plan them with another n_coefficients or "
             f"total_duration"
         )
+    grown = _refinements(sol, z0[run], zf[run], T, K, k) if adaptive else []
+    if adaptive:
+        # The bounds of the problems that kept the default basis (the others have theirs).
+        kept = np.ones(run.size, dtype=bool)
+        if grown:
+            kept[grown[0][1]] = False
+        sol = with_bound(maps, sol, np.flatnonzero(kept))
     cols_run = _length3_columns(sol, T, k)
     a_run, b_run = sol.reduced.coefficients(sol.y)
     meta = {"method": "min_energy", "total_duration": T, "n_coefficients": K}
-    grown = _refinements(sol, z0[run], zf[run], T, K, k) if adaptive else []
     K_top = grown[-1][0] if grown else K
     a_run = np.pad(a_run, ((0, 0), (0, K_top - K)))
     b_run = np.pad(b_run, ((0, 0), (0, K_top - K)))
