@@ -183,10 +183,15 @@ class _PieceTensors:
 
     ``LT`` (K, P K): ``a @ LT`` are the coefficients of ``alpha`` on every piece (``K`` per
     piece); ``top_grad`` (P, 1, m, K + k): the integrated gradient of ``beta`` in ``y_b``;
-    per state ``j`` (``D_j`` coefficients of ``xi_{j+2}``'s
-    factor): ``cross[j]`` (P, D_j, m (D_j + K - 1)), the products of a polynomial with the
-    columns of ``dA/dy_a`` on every piece; ``fac[j]`` the integration factors times
-    ``h**k``; ``end_T[j]`` the end weights (transposed) of the integrated part.
+    per state ``j`` (``D_j`` coefficients of ``xi_{j+2}``, ``E_j = D_j + K - 1`` of its
+    product with ``alpha``): ``fac[j]`` the integration factors times ``h**k``;
+    ``cross[j]`` (P, D_j, m E_j), the products of a polynomial with the columns of
+    ``dA/dy_a`` on every piece, times ``fac[j]`` (``h**k I^k`` of the product);
+    ``end_T[j]`` (E_j, k) the end weights of the integrated part (powers ``>= k``);
+    ``cross_end[j]`` (P, D_j, m k): ``cross[j]`` followed by the end values;
+    ``alpha_end[j]`` (K, D_j k): ``A @ alpha_end[j]`` is, per point, the map from a
+    polynomial's coefficients to the end values of ``h**k I^k`` of its product with
+    ``alpha`` (the last coordinate needs only these).
     ``from_ends`` (P k, (P + 1) k) and ``from_start`` (k, (P + 1) k): the start values of
     pieces ``0..P`` (``P``: the end) from the end values of the integrated parts of
     pieces ``0..P-1`` and from the start values of the first piece.
@@ -195,6 +200,8 @@ class _PieceTensors:
     LT: FloatArray
     top_grad: FloatArray
     cross: tuple[FloatArray, ...]
+    cross_end: tuple[FloatArray, ...]
+    alpha_end: tuple[FloatArray, ...]
     fac_top: FloatArray
     fac: tuple[FloatArray, ...]
     end_T: tuple[FloatArray, ...]
@@ -214,12 +221,18 @@ def _piece_tensors(K: int, P: int, k: int, n: int) -> _PieceTensors:
     top_grad = np.zeros((P, 1, m, K + k))
     top_grad[:, 0, :, k:] = np.swapaxes(local[:, :, k:], 1, 2) * fac_top
     La = np.concatenate([local[:, :, k:], np.zeros((P, 1, m))], axis=1)  # (P, K + 1, m)
-    cross = []
-    for D in widths:
-        M = La[:, _band_index(D, D + K - 1, K)]  # (P, D, D + K - 1, m)
-        cross.append(np.ascontiguousarray(np.swapaxes(M, 2, 3)).reshape(P, D, -1))
     fac = [hk * _integration_factors(D + K - 1, k) for D in widths]
     end_T = [np.ascontiguousarray(_end_weights(D + K - 1 + k, k)[:, k:].T) for D in widths]
+    cross, cross_end, alpha_end = [], [], []
+    for D, f, eT in zip(widths, fac, end_T, strict=True):
+        M = La[:, _band_index(D, D + K - 1, K)] * f[:, None]  # (P, D, E, m)
+        M = np.ascontiguousarray(np.swapaxes(M, 2, 3))  # (P, D, m, E)
+        cross.append(M.reshape(P, D, -1))
+        cross_end.append(np.ascontiguousarray((M @ eT).reshape(P, D, -1)))
+        # W[s, i, d] = (f eT)[i + s, d]: the end value d of h**k I^k[r**(i + s)].
+        shift = np.arange(K)[:, None] + np.arange(D)[None, :]  # (K, D): i + s
+        W = (f[:, None] * eT)[shift]  # (K, D, k)
+        alpha_end.append(np.ascontiguousarray(W.reshape(K, D * k)))
     # Start values of piece q + 1 are the end values of piece q: s' = s M^T + e (rows), with
     # M the end values of the Taylor part; so the start values of pieces 0..P are
     # s_0 (M^T)^q + sum_{p < q} e_p (M^T)^(q - 1 - p) (entries q**i / i!, exact).
@@ -232,11 +245,12 @@ def _piece_tensors(K: int, P: int, k: int, n: int) -> _PieceTensors:
     for p in range(P):
         for q in range(p + 1, P + 1):
             from_ends[p * k : (p + 1) * k, q * k : (q + 1) * k] = powers[q - 1 - p]
-    for arr in (LT, top_grad, fac_top, *cross, *fac, *end_T, from_start, from_ends):
+    for arr in (LT, top_grad, fac_top, *cross, *cross_end, *alpha_end, *fac, *end_T,
+                from_start, from_ends):  # fmt: skip
         arr.setflags(write=False)
     return _PieceTensors(
-        LT, top_grad, tuple(cross), fac_top, tuple(fac), tuple(end_T), tuple(widths),
-        from_ends, from_start,
+        LT, top_grad, tuple(cross), tuple(cross_end), tuple(alpha_end), fac_top, tuple(fac),
+        tuple(end_T), tuple(widths), from_ends, from_start,
     )  # fmt: skip
 
 
@@ -249,7 +263,8 @@ def _next_state(
     lay: _Layout,
     order: int,
     hessian_zero: bool,
-) -> tuple[FloatArray, FloatArray]:
+    need_poly: bool,
+) -> tuple[FloatArray | None, FloatArray]:
     """The jet of ``xi_{j+3}`` on every piece from that of ``xi_{j+2}`` and its start.
 
     On piece ``q``: ``h**k I^k[x alpha] + sum_d s_d r**d / d!`` with ``s`` the start
@@ -257,11 +272,12 @@ def _next_state(
     ``xi_{j+2}``, ``A`` (P, S, K) the coefficients of ``alpha`` (linear in ``y_a``),
     ``start`` (k,) the start values on the first piece (the same at every point, constant
     in ``y``); ``hessian_zero``: the Hessian
-    channels of ``x`` vanish (``xi2`` is affine).
+    channels of ``x`` vanish (``xi2`` is affine); ``need_poly``: return the jets on every
+    piece too (not for the last coordinate, which only ends).
 
     Returns
     -------
-    poly : ndarray, shape (P, S, C, D + K - 1 + k)
+    poly : ndarray, shape (P, S, C, D + K - 1 + k), or None
     end : ndarray, shape (S, C, k)
         The values after the last piece.
     """
@@ -269,29 +285,36 @@ def _next_state(
     K = A.shape[-1]
     k = start.shape[0]
     E = D + K - 1
-    out = np.empty((P, S, C, k + E))
-    body = out[..., k:]
-    live = 1 + 2 * lay.m if hessian_zero and order == 2 else C
-    body[:, :, :live] = _product(x[:, :, :live], _band(A, D))
+    m = lay.m
+    live = 1 + 2 * m if hessian_zero and order == 2 else C
+    if need_poly:
+        out = np.empty((P, S, C, k + E))
+        acc = out[..., k:]  # h**k I^k[x alpha] without its Taylor part
+        width, alpha_map, cross = E, _band(A, D) * ten.fac[j], ten.cross[j]
+    else:
+        acc = np.empty((P, S, C, k))  # only its end values
+        width, cross = k, ten.cross_end[j]
+        alpha_map = (A.reshape(P * S, K) @ ten.alpha_end[j]).reshape(P, S, D, k)
+    acc[:, :, :live] = _product(x[:, :, :live], alpha_map)
     if live < C:
-        body[:, :, live:] = 0.0
+        acc[:, :, live:] = 0.0
     if order >= 1:
-        m = lay.m
         rows = 1 + 2 * m if order == 2 else 1
         # Products of the value and gradient rows with the columns of dA/dy_a.
         src = x[:, :, :rows].reshape(P, S * rows, D)
-        prod = _product(src, ten.cross[j]).reshape(P, S, rows * m, E)
-        body[:, :, 1 : 1 + m] += prod[:, :, :m]
+        prod = _product(src, cross).reshape(P, S, rows * m, width)
+        acc[:, :, 1 : 1 + m] += prod[:, :, :m]
         if order == 2:
             n_aa = lay.pair_first.size
-            hess = body[:, :, 1 + 2 * m :]
+            hess = acc[:, :, 1 + 2 * m :]
             hess[:, :, :n_aa] += prod[:, :, lay.pair_first] + prod[:, :, lay.pair_second]
             hess[:, :, n_aa:] += prod[:, :, (1 + m) * m :]
-    body *= ten.fac[j]
-    ends = _product(body, ten.end_T[j])  # (P, S, C, k): the integrated part's end values
+    ends = _product(acc, ten.end_T[j]) if need_poly else acc  # (P, S, C, k)
     flat = ends.transpose(1, 2, 0, 3).reshape(S * C, P * k)
     starts = _product(flat, ten.from_ends).reshape(S, C, P + 1, k)
     starts[:, 0] += (start @ ten.from_start).reshape(P + 1, k)
+    if not need_poly:
+        return None, starts[:, :, P]
     out[..., :k] = starts[:, :, :P].transpose(2, 0, 1, 3) * _taylor_factors(k)
     return out, starts[:, :, P]
 
@@ -394,8 +417,11 @@ class ChainProblem:
         for j in range(n - 2):
             # Start states of xi3..xin in local derivatives (constants before the first piece).
             start = self.w0[:, j + 2] * hd
-            poly, end = _next_state(poly, A, ten, j, start, lay, order, j == 0)
+            last = j == n - 3
+            nxt, end = _next_state(poly, A, ten, j, start, lay, order, j == 0, not last)
             ends.append(end)
+            if nxt is not None:
+                poly = nxt
         undo = 1.0 / hd
         final = np.concatenate(ends, axis=2) * np.tile(undo, n - 2)  # (S, C, (n - 2) k)
         c = final[:, 0] - self.goal[:, 2:].T.reshape(-1)
