@@ -13,7 +13,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ._level_costs import LevelProblem
+from .._validation import FloatArray
+from ._level_costs import MAX_DISPLACEMENT, LevelProblem
 from ._switching_brent import brent_minimise
 from ._switching_line_bounds import LineBounds
 
@@ -36,6 +37,136 @@ REFINE_FACTOR = 1.2
 #: Points sampled between a cusp and a grid minimum beside it, as fractions of the way
 #: from the cusp (geometric: basins next to a cusp come at every scale).
 CUSP_FRACTIONS = (1e-5, 1e-3, 0.03, 0.2, 0.5)
+#: Column of the fixed level itself (the pole) in every grid row.
+_CENTRE = GRID_POINTS // 2
+#: ``UNIT_GRID`` as Python floats (the levels of the unclipped grid, read one at a time).
+_UNIT_LIST = UNIT_GRID.tolist()
+
+
+def _padded(row: FloatArray, pad: float) -> FloatArray:
+    """``row`` with one ``pad`` column on each side; its pole column set to 0."""
+    out = np.concatenate([[pad], row, [pad]])
+    out[_CENTRE + 1] = 0.0
+    return out
+
+
+#: Rows ``1``, ``1 / unit`` and ``unit`` over the padded unit grid (0 at the pads and the
+#: pole): the affine basis of the slots ``D1 - K / u`` and ``beta - u``.
+_SLOT_BASIS = np.stack(
+    [
+        _padded(np.ones(GRID_POINTS), 0.0),
+        _padded(np.divide(1.0, UNIT_GRID, out=np.zeros(GRID_POINTS), where=UNIT_GRID != 0.0), 0.0),
+        _padded(UNIT_GRID, 0.0),
+    ]
+)
+#: Per order ``k``: rows ``abs(unit)**(-1/k)``, ``abs(unit)**(1/k)`` and ones over the padded
+#: grid (0 at the pole; ``inf`` in the pads of the second row, whose weight is positive).
+_UNIT_POWERS: dict[int, FloatArray] = {}
+#: The free grid is used only while every slot stays this far below the admissible limit.
+_FREE_LIMIT = 0.5 * MAX_DISPLACEMENT
+
+
+def _unit_powers(order: int) -> FloatArray:
+    """The rows of :data:`_UNIT_POWERS` for ``order``, computed once."""
+    powers = _UNIT_POWERS.get(order)
+    if powers is None:
+        root = np.abs(UNIT_GRID) ** (1.0 / order)
+        inverse = np.divide(1.0, root, out=np.zeros(GRID_POINTS), where=root != 0.0)
+        powers = np.stack(
+            [_padded(inverse, 0.0), _padded(root, np.inf), _padded(np.ones(GRID_POINTS), 0.0)]
+        )
+        _UNIT_POWERS[order] = powers
+    return powers
+
+
+def _free_grid(
+    lines: list[tuple[int, float]], problem: LevelProblem, radius: float
+) -> FloatArray | None:
+    """``J`` on the unclipped grid ``y = fx + radius * UNIT_GRID`` of every line, padded.
+
+    On a line with one level fixed at ``fx`` and ``u = y - fx``, the slots are a constant
+    ``u2`` slot, ``u`` (between the levels), ``beta - u`` (the free ``u2`` slot), and the
+    ``u1`` slots ``q = K / u`` and ``D1 - q`` with ``K = D3 - fx D1`` (see
+    :mod:`._switching_line_bounds`). With ``u`` the same row on every line,
+    ``abs(u)**e`` and ``abs(q)**e = abs(K)**e / abs(u)**e`` are multiples of cached powers
+    of the unit grid, so only the two slots ``D1 - q`` and ``beta - u`` (affine in the
+    rows ``1, 1 / unit, unit``: one matrix product) are raised to the power ``e = 1/k``,
+    and one more matrix product weighs and adds every term of every line.
+
+    Parameters
+    ----------
+    lines : list of (int, float)
+        ``(index of the fixed level, its value)``, ``L`` lines.
+    problem : LevelProblem
+        The problem and its weights.
+    radius : float
+        Half-width of the grid.
+
+    Returns
+    -------
+    ndarray, shape (L, GRID_POINTS + 2), or None
+        ``J``, ``inf`` at the pole and in one pad column on each side; ``None`` when a
+        slot could come near the admissible limit or the grid could underflow (the caller
+        then takes the general grid).
+    """
+    x2, g2, d1_total, d3_total, w1, w2, order = problem
+    e = 1.0 / order
+    u_min = radius * UNIT_GRID[_CENTRE + 1]
+    if not (u_min > 1e-300 and radius < _FREE_LIMIT):
+        return None
+    n_lines = len(lines)
+    scale_e = radius**e
+    affine = []  # per line: the slots D1 - q and beta - u in the basis 1, 1 / unit, unit
+    weights = []  # per line: weights of the power rows and of the 2 L powered slots
+    zeros = [0.0] * (2 * n_lines)
+    for r, (wk, fx) in enumerate(lines):
+        k = d3_total - fx * d1_total
+        if wk == 0:  # the free u2 phase goes from s2 to g2; the constant one from x2 to s1
+            beta, const = g2 - fx, abs(fx - x2)
+        else:  # the free u2 phase goes from x2 to s1; the constant one from s2 to g2
+            beta, const = x2 - fx, abs(g2 - fx)
+        if not (
+            abs(beta) + radius < _FREE_LIMIT
+            and abs(k) / u_min + abs(d1_total) < _FREE_LIMIT
+            and const < _FREE_LIMIT
+        ):
+            return None
+        affine.append((d1_total, -k / radius, 0.0))
+        affine.append((beta, 0.0, -radius))
+        row = [w1 * abs(k) ** e / scale_e, w2 * scale_e, w2 * const**e, *zeros]
+        row[3 + 2 * r], row[4 + 2 * r] = w1, w2
+        weights.append(row)
+    stacked = np.empty((3 + 2 * n_lines, GRID_POINTS + 2))
+    stacked[:3] = _unit_powers(order)
+    slots = stacked[3:]
+    np.dot(affine, _SLOT_BASIS, out=slots)
+    np.abs(slots, out=slots)
+    if order == 2:
+        np.sqrt(slots, out=slots)
+    elif order != 1:
+        np.power(slots, e, out=slots)
+    values = np.dot(weights, stacked)
+    values[:, _CENTRE + 1] = np.inf
+    return values
+
+
+def _general_grid(
+    lines: list[tuple[int, float]], problem: LevelProblem, radius: float, bound: float | None
+) -> tuple[FloatArray, FloatArray]:
+    """``J`` on the grid of every line, levels clipped to ``[-bound, bound]``.
+
+    Returns the values padded like :func:`_free_grid`'s, shape ``(L, GRID_POINTS + 2)``,
+    and the free levels, shape ``(L, GRID_POINTS)``.
+    """
+    y = np.add.outer([fx for _, fx in lines], radius * UNIT_GRID)
+    if bound is not None:
+        y = np.minimum(np.maximum(y, -bound, out=y), bound, out=y)  # np.clip, without its wrapper
+    s1, s2 = y.copy(), y.copy()  # the free level is y, the fixed one fills its row
+    for r, (wk, fx) in enumerate(lines):
+        (s1 if wk == 0 else s2)[r] = fx
+    padded = np.full((len(lines), GRID_POINTS + 2), np.inf)
+    padded[:, 1:-1] = problem.grid(s1, s2)
+    return padded, y
 
 
 def _line_cost_function(wk: int, fx: float, problem: LevelProblem) -> Callable[[float], float]:
@@ -106,28 +237,35 @@ def minimise_on_lines(
         radius = (best_value / w2) ** order * (1.0 + 1e-9)
     else:
         radius = 16.0 * size**2
-    y = np.array([fx for _, fx in lines], dtype=np.float64)[:, None] + radius * UNIT_GRID
-    if math.isfinite(b):
-        y = np.minimum(np.maximum(y, -b, out=y), b, out=y)  # np.clip, without its wrapper
-    s1, s2 = y.copy(), y.copy()  # the free level is y, the fixed one fills its row
-    for r, (wk, fx) in enumerate(lines):
-        (s1 if wk == 0 else s2)[r] = fx
-    values = problem.grid(s1, s2)
+    fixed = [fx for _, fx in lines]
+    clipped = math.isfinite(b) and max(map(abs, fixed)) + radius > b
+    padded = None if clipped else _free_grid(lines, problem, radius)
+    level_at: Callable[[int, int], float]
+    if padded is not None:
+
+        def level_at(r: int, col: int) -> float:
+            """The grid level ``fx + radius * unit`` (as numpy rounds it)."""
+            return fixed[r] + radius * _UNIT_LIST[col]
+
+    else:
+        padded, y = _general_grid(lines, problem, radius, b if clipped else None)
+        level_at = y.item  # Python floats, read only where a bracket needs them
     # brackets around the best local minima of the grid of every line (the first point of a
-    # plateau only: clipping to the bound repeats levels); the values are inf or finite, so
-    # "not right < left" is "left <= right"
-    is_min = values < np.inf
-    falls = values[:, 1:] < values[:, :-1]
-    is_min[:, 1:] &= falls
-    is_min[:, :-1] &= ~falls
-    flat = is_min.ravel().nonzero()[0]
+    # plateau only: clipping to the bound repeats levels); between the inf pads (which also
+    # keep the rows apart in the flat array) a local minimum is below its left neighbour
+    # and not above its right one
+    flat_padded = padded.ravel()
+    values = flat_padded[1:-1]
+    is_min = values < flat_padded[:-2]
+    is_min &= values <= flat_padded[2:]
+    flat = is_min.nonzero()[0]
     if not flat.size:
         return None if best is None or not math.isfinite(best[0]) else (best[1], best[2])
-    flat_list = flat.tolist()
-    gv = values.ravel()[flat].tolist()
+    flat_list = flat.tolist()  # values[j] is padded[(j + 1) // (n + 2), (j + 1) % (n + 2)]
+    gv = values[flat].tolist()
     ranked = sorted(range(len(gv)), key=gv.__getitem__)  # stable: the first of equal values
-    level_at = y.item  # Python floats, read only where a bracket needs them
-    n_pts = y.shape[1]
+    n_pts = GRID_POINTS
+    row_size = n_pts + 2
     limit = REFINE_FACTOR * gv[ranked[0]]
     per_line = [0] * len(lines)
     bounds: list[LineBounds | None] = [None] * len(lines)
@@ -135,7 +273,8 @@ def minimise_on_lines(
         v_rc = gv[rank]
         if not v_rc <= limit:
             break  # ranked: the rest is worse
-        r, col = divmod(flat_list[rank], n_pts)
+        r, col = divmod(flat_list[rank] + 1, row_size)
+        col -= 1
         if per_line[r] == KEEP_PER_LINE:
             continue  # the best minima of every line, not only of the best line
         per_line[r] += 1
@@ -143,12 +282,16 @@ def minimise_on_lines(
         y_c = level_at(r, col)
         # The neighbouring *distinct* grid levels: clipping to the bound repeats levels,
         # and a minimum beside the bound lies between the last free level and the bound.
-        i_lo, i_hi = col, col
-        while i_lo > 0 and level_at(r, i_lo) == y_c:
-            i_lo -= 1
-        while i_hi < n_pts - 1 and level_at(r, i_hi) == y_c:
-            i_hi += 1
-        lo, hi = min(level_at(r, i_lo), y_c), max(level_at(r, i_hi), y_c)
+        lo = hi = y_c
+        for i in range(col - 1, -1, -1):
+            lo = level_at(r, i)
+            if lo != y_c:
+                break
+        for i in range(col + 1, n_pts):
+            hi = level_at(r, i)
+            if hi != y_c:
+                break
+        lo, hi = min(lo, y_c), max(hi, y_c)
         # The cusps of this line (with s1 fixed: g2 and the single level; with s2 fixed:
         # x2 and the single level) split the bracket into smooth pieces, in order.
         inside = []
