@@ -198,3 +198,10 @@ def test_the_ladder_climbs_to_the_largest_basis(monkeypatch):
         assert batch[i].meta["energy"] == pytest.approx(plan.meta["energy"], rel=1e-12)
         assert plan.meta["lower_bound"] <= plan.meta["energy"] * (1.0 + 1e-12)
     assert batch.u1.shape[2] == 12
+
+
+def test_batch_of_trivial_problems_only():
+    z = np.array([[1.0, 2.0, 3.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0, 0.0, 0.0]])
+    batch = cf.plan(z, z, method="min_energy")
+    assert len(batch) == 2 and all(plan.segments == () for plan in batch)
+    assert batch[0].meta["n_coefficients"] == 8 and batch[0].meta["energy"] == 0.0

@@ -444,7 +444,7 @@ def basis_gain(
     if k > 1:
         w2 = w2 * float(duration) ** np.arange(k)
     v = np.concatenate([y, small.a_fixed, small.b_fixed, w2], axis=1)
-    r = (lam[:, None, :] @ (v @ M).reshape(S, k, -1))[:, 0]
+    r = (lam[:, None, :] @ (v @ M).reshape(S, k, M.shape[1] // k))[:, 0]
     return np.asarray(np.square(r).sum(axis=1), dtype=np.float64)
 
 
