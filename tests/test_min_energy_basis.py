@@ -205,3 +205,28 @@ def test_batch_of_trivial_problems_only():
     batch = cf.plan(z, z, method="min_energy")
     assert len(batch) == 2 and all(plan.segments == () for plan in batch)
     assert batch[0].meta["n_coefficients"] == 8 and batch[0].meta["energy"] == 0.0
+
+
+@pytest.mark.parametrize("order", [1, 2, 3])
+def test_gain_indicator_equals_the_full_residual_on_every_order(order):
+    from chainedform.planners.min_energy import default_coefficients
+
+    model = cf.ChainedForm(order, 3)
+    rng = np.random.default_rng(order)
+    z0 = rng.uniform(-1.5, 1.5, (4, model.n_states))
+    zf = rng.uniform(-1.5, 1.5, (4, model.n_states))
+    T = 2.5
+    K = default_coefficients(model)
+    small = solve_length3(end_condition_maps(K, order), z0, zf, T)
+    big_maps = end_condition_maps(K + 2, order)
+    big = reduce_batch(big_maps, z0, zf, T)
+    gain = basis_gain(big_maps, small.reduced, z0, T, small.y, small.lam)
+    m = K - order
+    for i in range(4):
+        y = small.y[i]
+        yp = np.concatenate([y[:m], [0.0, 0.0], y[m:], [0.0, 0.0]])
+        r = yp + small.lam[i] @ (np.einsum("kab,b->ka", big.Q, yp) + big.f[i])
+        # Zero but in the new coefficients (the point is stationary in the smaller basis).
+        old = np.r_[0:m, m + 2 : 2 * m + 2]
+        assert np.abs(r[old]).max() <= 1e-9 * (1.0 + np.abs(r).max())
+        assert gain[i] == pytest.approx(np.square(r).sum(), rel=1e-9, abs=1e-24)
