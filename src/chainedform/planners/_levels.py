@@ -134,10 +134,10 @@ def best_levels(
     ]
     if lines:
         found = minimise_on_lines(lines, problem, b, best_value, single, known)
-        if found is not None:
-            value = problem.cost(found[0], found[1])
-            if value < best_value:
-                best_value, best_pt = value, found
+        if found is not None and found[0] != found[1]:  # (the pole costs inf: never better)
+            choice = problem.choice(found[0], found[1])
+            if choice.cost < best_value:
+                return choice
     if best_pt is None or not math.isfinite(best_value):
         raise ValueError(
             f"sequence={family!r} has no admissible levels here (the u1 displacements would "

@@ -214,16 +214,15 @@ def minimise_on_lines(
         kinks += [-b, b]
     kinks = [yk for yk in dict.fromkeys(kinks) if abs(yk) <= b and math.isfinite(yk)]
     best: tuple[float, float, float] | None = None
-    line_costs = []
+    cost = problem.cost
+    known_pair, known_value = (None, math.inf) if known is None else (known[:2], known[2])
     finite_kinks: list[set[float]] = []  # per line: the kinks of finite cost
     for wk, fx in lines:
-        f = _line_cost_function(wk, fx, problem)
-        line_costs.append(f)
         finite = set()
         for yk in kinks:
             if yk != fx:
                 pair = (fx, yk) if wk == 0 else (yk, fx)
-                vk = known[2] if known is not None and pair == known[:2] else f(yk)
+                vk = known_value if pair == known_pair else cost(*pair)
                 if vk < math.inf:
                     finite.add(yk)
                 if best is None or vk < best[0]:
@@ -307,13 +306,15 @@ def minimise_on_lines(
         if line is None:
             line = bounds[r] = LineBounds(wk, fx, problem)
         for a, c in itertools.pairwise([lo, *inside, hi]) if inside else ((lo, hi),):
-            if line.floor(a, c) > best_value * (1.0 + 1e-12):
-                continue  # nothing in this piece can beat the best point found so far
+            # two sufficient reasons to skip a piece (the cheaper, more frequent one first)
             cusp_a, cusp_c = a in inside, c in inside
             if cusp_a != cusp_c and (a if cusp_a else c) in finite_kinks[r]:
                 if line.rises_from_cusp(a, c, cusp_a):
                     continue  # J >= J(cusp) >= best_value on the piece
-            found = _refine_piece(line_costs[r], a, c, cusp_a, cusp_c, y_c, v_rc, best_value)
+            if line.floor(a, c) > best_value * (1.0 + 1e-12):
+                continue  # nothing in this piece can beat the best point found so far
+            f = _line_cost_function(wk, fx, problem)
+            found = _refine_piece(f, a, c, cusp_a, cusp_c, y_c, v_rc, best_value)
             if found is not None and found[1] < best_value:
                 best_value = found[1]
                 best = (found[1], fx, found[0]) if wk == 0 else (found[1], found[0], fx)
