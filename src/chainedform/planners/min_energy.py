@@ -299,6 +299,9 @@ def _solve(problem: Problem, K: int, adaptive: bool) -> Plan | PolynomialBatchPl
     plan = row_plan(z0, u1[0], u2[0], T / P, meta, model)
     excess = _check_end(plan.final_state[None], zf[None], z0[None], a, b)
     if not excess[0] <= 0.0:
+        if adaptive and meta["n_coefficients"] != maps.n_coefficients:
+            # a grown basis whose plan rounds off the goal: the default basis may still land
+            return _solve(problem, maps.n_coefficients, False)
         raise SolverError(
             f"min_energy: the plan misses the goal by more than its tolerance "
             f"({excess[0]:.3g} over); try a smaller n_coefficients"
