@@ -1,7 +1,7 @@
 """Minimum-energy polynomial planner against an IPOPT reference.
 
 For the paper's example (T = 4) and seeded random problems, compares the energy
-of ``method="min_energy"`` (K = 8) with the optimal-control baseline
+of ``method="min_energy"`` (its default basis) with the optimal-control baseline
 ``method="ocp"`` (multiple shooting, N = 400 piecewise-constant intervals, IPOPT),
 taking for the reference the better of a cold IPOPT start and IPOPT warm-started
 from the polynomial plan; reports the planning time (median, p95) and failures.
@@ -216,6 +216,12 @@ def main() -> None:
             return "n/a"
         return f"{statistics.median(ms[sel]):.2f} ms / {np.percentile(ms[sel], 95):.2f} ms"
 
+    n_starts = np.array([p.meta["n_starts"] if p is not None else 0 for p in plans])
+    n_coef = np.array([p.meta["n_coefficients"] if p is not None else 0 for p in plans])
+
+    def _starts(sel: np.ndarray) -> str:
+        return f"{statistics.median(n_starts[sel]):.0f}" if np.any(sel) else "n/a"
+
     within = float(np.mean(r <= 1.01)) if r.size else float("nan")
     within_tight = float(np.mean(r <= 1.001)) if r.size else float("nan")
     gaps = np.array([p.meta["gap"] for p in plans if p is not None])
@@ -225,11 +231,14 @@ def main() -> None:
         f"# Minimum-energy planner benchmark (seed {args.seed})",
         "",
         f"Machine: {platform.processor() or platform.machine()}, Python "
-        f"{platform.python_version()}, numpy {np.__version__}; K = 8, IPOPT N = 400.",
+        f"{platform.python_version()}, numpy {np.__version__}; default basis (K = 8, grown "
+        f"to K = 10 on {np.count_nonzero(n_coef > 8)} problems, K = 12 on "
+        f"{np.count_nonzero(n_coef > 10)}), IPOPT N = 400.",
         "",
         "| quantity | value | budget |",
         "|---|---|---|",
-        f"| paper example energy (min_energy, K = 8) | {paper.energy():.6f} | |",
+        f"| paper example energy (min_energy, K = {paper.meta['n_coefficients']}) | "
+        f"{paper.energy():.6f} | |",
         f"| paper example energy, IPOPT best of cold/warm | {paper_ref:.6f} "
         f"(cold {paper_cold:.6f}) | |",
         f"| paper example ratio to IPOPT | {paper.energy() / paper_ref:.6f} | <= 1.01 |",
@@ -252,6 +261,8 @@ def main() -> None:
         f"| solved in stage 2 (main search) / 3 (fallback start sets) | "
         f"{np.count_nonzero(stage == 2)} / {np.count_nonzero(stage == 3)} | |",
         f"| certified global minimum (H(lam) >= 0), any stage | {np.count_nonzero(certified)} | |",
+        f"| starts per problem, median: stage 1 / stage 2 | {_starts(stage == 1)} / "
+        f"{_starts(stage >= 2)} | |",
         f"| planning time median / p95, stage 1 | {_times(stage == 1)} | |",
         f"| planning time median / p95, stage 2 | {_times(stage >= 2)} | |",
         f"| IPOPT (cold, N = 400) planning time median / p95 ({ipopt_ms.size} problems) | "

@@ -13,9 +13,10 @@ components of ``F`` may hold a root; Newton starts from its corner of least ``ma
 Cells that straddle the boundary ``sigma_1 = 1`` (where ``y(lam)`` has poles) or reach
 ``sigma_2 >= 1`` are skipped; the dual-direction and boundary starts cover the boundary.
 
-On 1,800 benchmark problems with a duality gap these starts (about 36 per problem, with
-the unfinished dual-direction rows) found the minimum of the former 105-start search on
-all but one, where no start converged and the full start set runs instead.
+On 1,800 benchmark problems with a duality gap these starts (with the unfinished
+dual-direction rows; ``meta["n_starts"]`` counts them, the benchmark reports the median)
+found the minimum of the former 105-start search on all but one, where no start converged
+and the full start set runs instead.
 """
 
 from __future__ import annotations
