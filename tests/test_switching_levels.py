@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -379,6 +380,37 @@ def test_bracket_floor_is_below_the_line_cost_on_the_bracket(seed: int) -> None:
         least = min(f(float(v)) for v in np.linspace(lo, hi, 401))
         # A lower bound (1e-12: rounding of the five terms).
         assert floor <= least * (1 + 1e-12)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_first_order_line_minima_beat_a_dense_scan_of_the_piece(seed: int) -> None:
+    """On a first-order chain ``J = A + B u + C / u`` between cusps: its minimum on a piece
+    is at an end or at a level :meth:`LineBounds.first_order_minima` gives."""
+    from chainedform.planners._level_costs import LevelProblem
+    from chainedform.planners._line_search import _line_cost_function
+    from chainedform.planners._switching_line_bounds import LineBounds
+
+    rng = np.random.default_rng(seed)
+    for _ in range(200):
+        x2, g2 = (float(v) for v in rng.uniform(-2, 2, 2))
+        d1 = 0.0 if rng.random() < 0.1 else float(rng.uniform(-3, 3))
+        d3 = float(rng.uniform(-3, 3))
+        w1, w2 = (float(v) for v in rng.uniform(0.3, 3.0, 2))
+        wk = int(rng.integers(2))
+        fx = x2 if wk == 0 else g2
+        problem = LevelProblem(x2, g2, d1, d3, w1, w2, order=1)
+        line = LineBounds(wk, fx, problem)
+        f = _line_cost_function(wk, fx, problem)
+        lo = float(rng.uniform(-4, 4))
+        hi = lo + float(rng.uniform(1e-3, 3.0))
+        cusps = [g2 if wk == 0 else x2] + ([d3 / d1] if d1 != 0.0 else [])
+        ends = sorted([lo, hi, *(y for y in cusps if lo < y < hi)])
+        for a, c in itertools.pairwise(ends):
+            found = min(f(y) for y in (a, c, *line.first_order_minima(a, c)))
+            scan = min(f(float(y)) for y in np.linspace(a, c, 2001))
+            # the scan's points include the ends: found is the least of the piece up to
+            # rounding of the five terms (1e-12)
+            assert found <= scan * (1 + 1e-12) + 1e-300
 
 
 def test_minimum_beside_the_bound_is_found() -> None:

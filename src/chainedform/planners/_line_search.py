@@ -314,7 +314,15 @@ def minimise_on_lines(
             if line.floor(a, c) > best_value * (1.0 + 1e-12):
                 continue  # nothing in this piece can beat the best point found so far
             f = _line_cost_function(wk, fx, problem)
-            found = _refine_piece(f, a, c, cusp_a, cusp_c, y_c, v_rc, best_value)
+            found: tuple[float, float] | None
+            if order == 1:  # the least of the ends and the minima in closed form
+                found = None
+                for level in (a, c, *line.first_order_minima(a, c)):
+                    v = f(level)
+                    if found is None or v < found[1]:
+                        found = (level, v)
+            else:
+                found = _refine_piece(f, a, c, cusp_a, cusp_c, y_c, v_rc, best_value)
             if found is not None and found[1] < best_value:
                 best_value = found[1]
                 best = (found[1], fx, found[0]) if wk == 0 else (found[1], found[0], fx)

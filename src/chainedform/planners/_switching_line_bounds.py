@@ -10,7 +10,9 @@ lines of :mod:`._line_search` cost, with ``e = 1/k``, ``K = D3 - fx D1`` and
 (the ``u2`` slot between the levels, the free ``u2`` slot, and the two ``u1``
 slots ``K / u`` and ``D1 - K / u``). Between the pole ``u = 0`` and the cusps
 ``u = beta`` and ``u = K / D1`` (the single level) every term is monotone, which
-gives both bounds of :class:`LineBounds`.
+gives both bounds of :class:`LineBounds`. On a first-order chain (``e = 1``) every term
+is linear in ``u`` or ``1 / u`` there, so ``J = A + B u + C / u`` on such a piece and its
+minimum is at an end or at ``u = sqrt(C / B)`` (:meth:`LineBounds.first_order_minima`).
 """
 
 from __future__ import annotations
@@ -103,6 +105,33 @@ class LineBounds:
         else:
             gap = 0.0
         return self._w2 * (self._const + near**e + gap**e) + self._w1 * (vanishing**e + other**e)
+
+    def first_order_minima(self, a: float, c: float) -> list[float]:
+        """First order only: the interior local minima of ``J`` on ``[a, c]``, a piece free of
+        cusps (the pole may be inside).
+
+        On each side of the pole every term keeps its sign, so
+        ``J = A + B u + C / u`` with ``B = w2 (s_u - s_beta)`` and
+        ``C = w1 K (s_q - s_d)`` (the signs of ``u``, ``beta - u``, ``q = K / u`` and
+        ``D1 - q``, read at the middle): ``J`` has a minimum at ``u = s_u sqrt(C / B)``
+        when ``C / B > 0`` and ``C u > 0``. The caller evaluates these levels and the ends.
+        """
+        fx, k, d1, w1, w2 = self._fx, self._k, self._d1, self._w1, self._w2
+        beta = self._free - fx
+        out = []
+        for lo, hi in ((a, min(c, fx)), (max(a, fx), c)):
+            if not lo < hi:
+                continue
+            u_mid = 0.5 * (lo + hi) - fx
+            q_mid = k / u_mid if u_mid != 0.0 else 0.0
+            s_u = math.copysign(1.0, u_mid)
+            slope = w2 * (s_u - math.copysign(1.0, beta - u_mid))
+            curve = w1 * k * (math.copysign(1.0, q_mid) - math.copysign(1.0, d1 - q_mid))
+            if slope != 0.0 and curve / slope > 0.0 and curve * s_u > 0.0:
+                y = fx + s_u * math.sqrt(curve / slope)
+                if lo < y < hi:
+                    out.append(y)
+        return out
 
     def rises_from_cusp(self, a: float, c: float, cusp_at_a: bool) -> bool:
         """Whether ``J(y) >= J(cusp)`` on all of ``[a, c]``, a piece with one cusp end.
