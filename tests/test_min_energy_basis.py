@@ -12,13 +12,10 @@ import numpy as np
 import pytest
 
 import chainedform as cf
-from chainedform.planners import _min_energy_length3 as l3_module
+from chainedform.planners import _min_energy_basis as basis_module
 from chainedform.planners._legendre import end_condition_maps, end_state
-from chainedform.planners._min_energy_length3 import (
-    BASIS_GAIN_RTOL,
-    basis_gain,
-    solve_length3,
-)
+from chainedform.planners._min_energy_basis import BASIS_GAIN_RTOL, basis_gain
+from chainedform.planners._min_energy_length3 import solve_length3
 from chainedform.planners._reduced import reduce_batch
 
 #: A demanding problem (small motion of xi1, large of xi3, T = 3 s): with 8 functions per
@@ -186,7 +183,7 @@ def test_batch_with_refined_problems_equals_the_scalar_plans():
 def test_the_ladder_climbs_to_the_largest_basis(monkeypatch):
     # With no gain threshold every step refines: 8 -> 10 -> 12, each from the padded optimum
     # of the previous basis, ending at the optimum of the largest basis.
-    monkeypatch.setattr(l3_module, "BASIS_GAIN_RTOL", 0.0)
+    monkeypatch.setattr(basis_module, "BASIS_GAIN_RTOL", 0.0)
     z0 = np.array([[3.0, 0.5, 1.0, 0, 0, 0], [*HARD_START, 0, 0, 0], [0.5, -1.0, 2.0, 0.1, 0, 0]])
     zf = np.array([[0.0] * 6, [*HARD_GOAL, 0, 0, 0], [-1.0, 0.5, 0.0, 0, 0, 0]])
     batch = cf.plan(z0, zf, method="min_energy", total_duration=HARD_T)
@@ -237,13 +234,13 @@ def test_a_grown_basis_that_misses_the_goal_falls_back_to_the_default(monkeypatc
     (and checked) instead of raising."""
     from chainedform.planners import min_energy as me
 
-    check = me._check_end
+    check = me.check_end
 
     def grown_misses(final, zf, z0, a, b):
         excess = check(final, zf, z0, a, b)
         return excess + 1.0 if a.shape[1] > 8 else excess
 
-    monkeypatch.setattr(me, "_check_end", grown_misses)
+    monkeypatch.setattr(me, "check_end", grown_misses)
     plan = cf.plan(HARD_START, HARD_GOAL, method="min_energy", total_duration=HARD_T)
     fixed = cf.plan(
         HARD_START, HARD_GOAL, method="min_energy", total_duration=HARD_T, n_coefficients=8

@@ -49,19 +49,14 @@ from ._min_energy_newton import (
 )
 from ._reduced import (
     ReducedBatch,
-    _constraint_parts,
     _quadratic_part,
-    constraint_blocks,
     reduce_batch,
 )
 
 __all__ = [
-    "BASIS_GAIN_RTOL",
     "CERTIFY_ITERATIONS",
     "SEARCH_ITERATIONS",
     "Length3Solution",
-    "basis_gain",
-    "refine_basis",
     "solve_length3",
     "with_bound",
 ]
@@ -81,13 +76,6 @@ CERTIFY_RTOL = 1e-9
 
 #: Stage 2 and 3 tolerance (relative KKT residual).
 SEARCH_RTOL = 1e-12
-
-#: The default basis grows by two functions per input while one Newton step in the larger
-#: basis, from the optimum padded with zeros, predicts a relative energy gain above this
-#: (:func:`basis_gain`; on the benchmark problems the true gain is 1.00 to 1.15 times the
-#: prediction, and the largest gain left, 2.3e-4, keeps the energy within 1.001 of the
-#: continuous optimum with a margin of four).
-BASIS_GAIN_RTOL = 2e-4
 
 #: Dual-angle starts on the boundary and 2 % inside and outside it: when ``f`` is small but
 #: not zero the optimum sits just off the boundary, where Newton from the boundary itself
@@ -365,151 +353,3 @@ def _polished_certified(
     tol = 1e-12 * (1.0 + np.abs(kappa).max(axis=1) + np.square(yp).sum(axis=1))
     mp = margins(Q, lp)
     return yp, lp, res, mp, np.asarray((res <= tol) & (mp >= -CERTIFICATE_TOL))
-
-
-def _padded(y: FloatArray, m: int, grow: int) -> FloatArray:
-    """Free coefficients ``(a_free, b_free)`` (S, 2 m) with ``grow`` zeros after each half."""
-    S = y.shape[0]
-    out = np.zeros((S, 2 * (m + grow)))
-    out[:, :m] = y[:, :m]
-    out[:, m + grow : 2 * m + grow] = y[:, m:]
-    return out
-
-
-@lru_cache(maxsize=32)
-def _gain_map(big_maps: EndConditionMaps, K: int) -> FloatArray:
-    """``M`` with ``(Q_i y + f_i)_new = (v @ M)[i]`` in the larger basis ``big_maps``, for
-    the padded optimum ``y`` of the basis of ``K`` functions:
-    ``v = (y_a, y_b, a_fixed, b_fixed, w2)``, ``w2`` the scaled start values of ``xi2`` and
-    its derivatives; shape ``(2 m + 3 k, k * 2 g)`` (``g`` new coefficients per input, the
-    new ones of ``a`` first). Its blocks are those of :func:`._reduced.reduce_batch` that
-    couple the old coefficients (and the states) to the new ones."""
-    k = big_maps.order
-    m = K - k
-    blocks = constraint_blocks(big_maps)  # (k, m', m'): rows b, columns a
-    B_ab, B_ba, _, moments = _constraint_parts(big_maps)
-    g = blocks.shape[1] - m
-    out = np.zeros((2 * m + 3 * k, k, 2 * g))
-    out[:m, :, g:] = np.transpose(blocks[:, m:, :m], (2, 0, 1))  # y_a -> new b rows
-    out[m : 2 * m, :, :g] = np.transpose(blocks[:, :m, m:], (1, 0, 2))  # y_b -> new a
-    out[2 * m : 2 * m + k, :, g:] = 0.5 * np.transpose(B_ba[:, m:, :], (2, 0, 1))
-    out[2 * m + k : 2 * m + 2 * k, :, :g] = 0.5 * np.transpose(B_ab[:, :, m:], (1, 0, 2))
-    out[2 * m + 2 * k :, :, :g] = 0.5 * moments[:, :, K:]
-    flat = out.reshape(2 * m + 3 * k, k * 2 * g)
-    flat.setflags(write=False)
-    return flat
-
-
-def basis_gain(
-    big_maps: EndConditionMaps,
-    small: ReducedBatch,
-    z0: FloatArray,
-    duration: float,
-    y: FloatArray,
-    lam: FloatArray,
-) -> FloatArray:
-    """The energy gain (times ``T**(2k - 1)``) one Newton step in the larger basis
-    ``big_maps`` predicts from the optimum ``y`` of the smaller basis padded with zeros.
-
-    The bases are nested: padded, ``y`` gives the same inputs, so it satisfies the
-    constraints of the larger basis (the fixed coefficients do not change), and its
-    stationarity residual ``r = y + sum lam_i (Q_i y + f_i)`` vanishes but in the new
-    coefficients, where it is ``sum lam_i (Q_i y + f_i)_new`` (computed here from the
-    coupling blocks alone, :func:`_gain_map`). The Lagrangian changes by
-    ``2 r.d + d^T H d`` along ``d``, so one step lowers the energy by about
-    ``r^T H^-1 r``, here ``|r|**2`` (``H`` is near the identity on the new coefficients).
-
-    Parameters
-    ----------
-    big_maps : EndConditionMaps
-        Maps of the larger basis.
-    small : ReducedBatch
-        The ``S`` problems reduced in the smaller basis.
-    z0 : ndarray, shape (S, 3 k)
-        Their start states.
-    duration : float
-        ``T`` in s.
-    y, lam : ndarray, shapes (S, 2 m), (S, k)
-        Optimum and multipliers in the smaller basis.
-
-    Returns
-    -------
-    ndarray, shape (S,)
-        ``|r|**2``, to compare with the objective ``|y|**2 + offset``.
-    """
-    k = big_maps.order
-    S, n = y.shape
-    M = _gain_map(big_maps, n // 2 + k)
-    w2 = z0.reshape(S, k, 3)[:, :, 1]
-    if k > 1:
-        w2 = w2 * float(duration) ** np.arange(k)
-    v = np.concatenate([y, small.a_fixed, small.b_fixed, w2], axis=1)
-    r = (lam[:, None, :] @ (v @ M).reshape(S, k, M.shape[1] // k))[:, 0]
-    return np.asarray(np.square(r).sum(axis=1), dtype=np.float64)
-
-
-def refine_basis(
-    sol: Length3Solution,
-    z0: ArrayLike,
-    zf: ArrayLike,
-    duration: float,
-    big_maps: EndConditionMaps,
-) -> tuple[np.ndarray, Length3Solution | None]:
-    """The problems of ``sol`` whose optimum the larger basis ``big_maps``
-    lowers by more than :data:`BASIS_GAIN_RTOL` (:func:`basis_gain`), solved there.
-
-    Newton's method runs in the larger basis from each such padded optimum (the same inputs,
-    so already feasible) with its multipliers; a problem is refined where it converges to a
-    lower energy, polished, and its certificate and dual bound are those of the larger basis.
-
-    Parameters
-    ----------
-    sol : Length3Solution
-        The ``N`` problems solved in the smaller basis.
-    z0, zf : array_like, shape (N, 3 k)
-        Their start and goal states.
-    duration : float
-        ``T`` in s.
-    big_maps : EndConditionMaps
-        Maps of the larger basis (the same order).
-
-    Returns
-    -------
-    index : ndarray of int
-        Problems of ``sol`` refined (possibly none).
-    solution : Length3Solution or None
-        Their solutions in the larger basis (``None`` when none is refined).
-    """
-    z0 = np.asarray(z0, dtype=np.float64)
-    zf = np.asarray(zf, dtype=np.float64)
-    gain = basis_gain(big_maps, sol.reduced, z0, duration, sol.y, sol.lam)
-    idx = np.flatnonzero(sol.ok & (gain > BASIS_GAIN_RTOL * sol.objective))
-    if not idx.size:
-        return idx, None
-    R = idx.size
-    big = reduce_batch(big_maps, z0[idx], zf[idx], duration)
-    Q, f, kappa = big.Q, big.f, big.kappa
-    m = sol.y.shape[1] // 2
-    yp = _padded(sol.y[idx], m, big.n_free // 2 - m)
-    out = newton_rows(
-        Q, f, kappa, np.arange(R), sol.lam[idx], yp, max_iter=SEARCH_ITERATIONS,
-        rtol=SEARCH_RTOL, certify=False, n_problems=R,
-    )  # fmt: skip
-    y, lam, residual = polish_rows(Q, f, kappa, out.y, out.lam)
-    objective = np.square(y).sum(axis=1) + big.offset
-    better = (out.status == CONVERGED) & (objective < sol.objective[idx])
-    if not better.any():
-        return idx[:0], None
-    keep = np.flatnonzero(better)
-    idx = idx[keep]
-    sub = ReducedBatch(
-        Q, f[keep], kappa[keep], big.offset[keep], big.a_fixed[keep], big.b_fixed[keep]
-    )
-    y, lam, residual, objective = y[keep], lam[keep], residual[keep], objective[keep]
-    margin = margins(Q, lam)
-    good = np.ones(keep.size, dtype=bool)
-    lower = np.minimum(dual_bound(big_maps, sub, y, lam, margin, good), objective)
-    return idx, Length3Solution(
-        sub, good, y, lam, objective, residual, margin, lower, sol.stage[idx],
-        sol.n_starts[idx] + 1, sol.n_converged[idx] + 1,
-    )  # fmt: skip

@@ -46,7 +46,6 @@ whose exact flow lands on the goal; from any start state to any goal state.
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
@@ -60,10 +59,25 @@ from ..polynomial import PolynomialSegment
 from ..polynomial_batch import PolynomialBatchPlan, row_plan
 from ..problem import Problem
 from ._capabilities import Capabilities, ModelSet
-from ._legendre import end_condition_maps, piece_maps
-from ._min_energy_bound import GAP_TOL, relative_gap
-from ._min_energy_length3 import Length3Solution, refine_basis, solve_length3, with_bound
-from ._min_energy_long import LONG_CHAIN_PIECES, solve_long_chain
+from ._legendre import end_condition_maps
+from ._min_energy_assembly import (
+    check_end,
+    empty_meta,
+    legendre_rows,
+    length3_columns,
+    n_pieces,
+    piece_coefficients,
+)
+from ._min_energy_basis import (
+    MAX_COEFFICIENTS,
+    basis_size,
+    default_coefficients,
+    min_coefficients,
+    refinements,
+)
+from ._min_energy_bound import GAP_TOL
+from ._min_energy_length3 import solve_length3, with_bound
+from ._min_energy_long import solve_long_chain
 from ._registry import plan as _plan
 from ._registry import register_planner
 from ._verify import chain_weights
@@ -79,36 +93,6 @@ __all__ = [
 
 #: Duration ``T`` (s) when the caller gives none: the duration of the paper's example.
 DEFAULT_DURATION = 4.0
-
-#: Largest basis size: the power series in ``s`` of ``phi_k`` has integer coefficients
-#: ``C(k, j) C(k + j, j)`` times ``sqrt(2k + 1)``, up to 6e7 for ``K = 12`` (2e9 for
-#: ``K = 14``), and rounding in the power-series sums grows with them: at ``K = 12`` inputs
-#: are exact to ~1e-10 relative and the segment energy to ~1e-9.
-MAX_COEFFICIENTS = 12
-
-#: Largest accepted end error of the returned plan, relative to the problem's position scale
-#: ``1 + max abs`` of the start, goal and scaled coefficients. The closed form lands to
-#: ~1e-15; the power series of the segment costs up to ~1e-10 relative at K = 8.
-END_RTOL = 1e-9
-
-
-def min_coefficients(model: ChainedForm) -> int:
-    """Least basis size for ``model``: ``k + ceil(((n - 2) k + 1) / 2)``.
-
-    The ``2 (K - k)`` free coefficients must exceed the ``(n - 2) k`` polynomial end
-    conditions (4 for the paper's chain).
-    """
-    k, n = model.order, model.length
-    return k + math.ceil(((n - 2) * k + 1) / 2)
-
-
-def default_coefficients(model: ChainedForm) -> int:
-    """Default basis size: ``max(8, min_coefficients + 2, 2 k + 4)``, at most
-    :data:`MAX_COEFFICIENTS` (8 for the paper's chain; 10 for order 3: with 8, the first three
-    coefficients of each input are fixed and the energy stays ~0.3 % above the optimum)."""
-    k = model.order
-    return min(MAX_COEFFICIENTS, max(8, min_coefficients(model) + 2, 2 * k + 4))
-
 
 #: The models ``min_energy`` plans for: every order up to 6 with length 3 (the certified
 #: quadratic program), and the longer chains on which the local search of
@@ -134,119 +118,6 @@ BATCH_MODELS = ModelSet.of((1, 2, 3, 4, 5), (3,))
 SCALE_RANGE = 1e3
 
 
-def _n_coefficients(value: Any, model: ChainedForm) -> int:
-    if value is None:
-        return default_coefficients(model)
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise TypeError(f"n_coefficients must be an integer, got {type(value).__name__} {value!r}")
-    K = int(value)
-    low = min_coefficients(model)
-    if not low <= K <= MAX_COEFFICIENTS:
-        raise ValueError(
-            f"n_coefficients must be between {low} and {MAX_COEFFICIENTS} for {model} "
-            f"(polynomial degree {low - 1} to {MAX_COEFFICIENTS - 1} per input), got {K}; "
-            f"the default is {default_coefficients(model)} (8 reaches the optimal-control "
-            f"energy to about 1e-5 on the paper's example)"
-        )
-    return K
-
-
-def _empty_meta(goal: FloatArray, T: float, K: int) -> dict[str, Any]:
-    return {
-        "method": "min_energy",
-        "goal": goal.tolist(),
-        "total_duration": T,
-        "n_coefficients": K,
-        "energy": 0.0,
-        "lower_bound": 0.0,
-        "gap": 0.0,
-        "certified": True,
-    }
-
-
-#: Pieces of the plan on chains of length 3 of orders 1 and 2: the same polynomial on two
-#: halves. On one piece the power series of a degree-7 polynomial (coefficients up to 6e4
-#: times the Legendre ones) leaves end errors up to 1e-9 of the problem's scale; on halves
-#: the local series are 2**7 times smaller and the flow is exact to ~2e-12.
-SHORT_CHAIN_PIECES = 2
-
-
-def _pieces(model: ChainedForm) -> int:
-    """Pieces of the plan: 2 for chains of length 3 and orders 1, 2; else 8."""
-    return SHORT_CHAIN_PIECES if model.length == 3 and model.order <= 2 else LONG_CHAIN_PIECES
-
-
-def _piece_coefficients(
-    a: FloatArray, b: FloatArray, T: float, K: int, P: int, k: int
-) -> tuple[FloatArray, FloatArray]:
-    """Power series of the inputs on each of ``P`` pieces, (N, P, K), from the scaled
-    Legendre coefficients ``a``, ``b`` (N, K)."""
-    local = piece_maps(K, P)
-    scale_T = T**k
-    u1 = np.einsum("qmk,nk->nqm", local, a) / scale_T
-    u2 = np.einsum("qmk,nk->nqm", local, b) / scale_T
-    return u1, u2
-
-
-def _check_end(
-    final: FloatArray, zf: FloatArray, z0: FloatArray, a: FloatArray, b: FloatArray
-) -> FloatArray:
-    """Per problem: the end error and its tolerance ``END_RTOL (1 + max abs)`` of the states
-    and scaled coefficients (the position scale of the motion). Returns ``error - tol``."""
-    scale = 1.0 + np.max(np.abs(np.concatenate([z0, zf, a, b], axis=1)), axis=1)
-    error = np.max(np.abs(final - zf), axis=1)
-    return np.asarray(np.where(np.isfinite(error), error - END_RTOL * scale, np.inf))
-
-
-def _length3_columns(sol: Length3Solution, T: float, k: int) -> dict[str, np.ndarray]:
-    """Per-problem metadata of the length-3 solutions (input units)."""
-    a, b = sol.reduced.coefficients(sol.y)
-    unit = T ** (2 * k - 1)
-    gap = relative_gap(sol.objective, sol.lower_bound)
-    return {
-        "energy": sol.objective / unit,
-        "lower_bound": sol.lower_bound / unit,
-        "gap": gap,
-        "certified": gap < GAP_TOL,
-        "legendre_u1": a / T**k,
-        "legendre_u2": b / T**k,
-        "multipliers": sol.lam,
-        "n_starts": sol.n_starts,
-        "n_converged": sol.n_converged,
-        "search_stage": sol.stage,
-    }
-
-
-#: Basis functions added per input at each refinement of the default basis.
-BASIS_STEP = 2
-
-
-def _refinements(
-    sol: Length3Solution, z0: FloatArray, zf: FloatArray, T: float, K: int, k: int
-) -> list[tuple[int, np.ndarray, Length3Solution]]:
-    """The default basis adapted: ``(K', index, solution)`` for every larger basis some
-    problems of ``sol`` moved to (nested: each ``index`` a subset of the previous one).
-
-    Problems whose optimum one Newton step in the basis of ``BASIS_STEP`` more functions per
-    input would lower by more than ``BASIS_GAIN_RTOL`` (relative) are solved there, from
-    their padded optimum, and so on up to :data:`MAX_COEFFICIENTS`.
-    """
-    out: list[tuple[int, np.ndarray, Length3Solution]] = []
-    while K + BASIS_STEP <= MAX_COEFFICIENTS:
-        K += BASIS_STEP
-        if out:
-            index = out[-1][1]
-            moved, new = refine_basis(sol, z0[index], zf[index], T, end_condition_maps(K, k))
-            moved = index[moved]
-        else:
-            moved, new = refine_basis(sol, z0, zf, T, end_condition_maps(K, k))
-        if new is None:
-            break
-        sol = new
-        out.append((K, moved, sol))
-    return out
-
-
 def _fail_message(model: ChainedForm, z0: FloatArray, zf: FloatArray, T: float, K: int) -> str:
     return (
         f"min_energy: Newton's method on the KKT system converged from no start on {model} "
@@ -257,7 +128,7 @@ def _fail_message(model: ChainedForm, z0: FloatArray, zf: FloatArray, T: float, 
 
 def solve(problem: Problem, *, n_coefficients: Any = None) -> Plan | PolynomialBatchPlan:
     """Plan ``problem`` (validated by :func:`chainedform.plan`); see :func:`min_energy`."""
-    K = _n_coefficients(n_coefficients, problem.model)
+    K = basis_size(n_coefficients, problem.model)
     return _solve(problem, K, n_coefficients is None)
 
 
@@ -270,34 +141,34 @@ def _solve(problem: Problem, K: int, adaptive: bool) -> Plan | PolynomialBatchPl
         return _solve_batch(problem, K, T, adaptive)
     z0, zf = problem.start, problem.goal
     if problem.is_trivial:
-        return Plan._trusted(np.array(z0, dtype=np.float64), (), _empty_meta(zf, T, K), model)
+        return Plan._trusted(np.array(z0, dtype=np.float64), (), empty_meta(zf, T, K), model)
     rho = problem.scale
     if not 1.0 / SCALE_RANGE <= rho <= SCALE_RANGE:
         return _rescaled(problem, rho, K, adaptive)
     k = model.order
     maps = end_condition_maps(K, k)
-    P = _pieces(model)
+    P = n_pieces(model)
     meta: dict[str, Any] = {"method": "min_energy", "goal": zf.tolist(), "total_duration": T,
                             "n_coefficients": K}  # fmt: skip
     if model.length == 3:
         sol = solve_length3(maps, z0[None], zf[None], T, bound=not adaptive)
         if not sol.ok[0]:
             raise SolverError(_fail_message(model, z0, zf, T, K))
-        grown = _refinements(sol, z0[None], zf[None], T, K, k) if adaptive else []
+        grown = refinements(sol, z0[None], zf[None], T, K, k) if adaptive else []
         if grown:
             K, _, sol = grown[-1]
             meta["n_coefficients"] = K
         elif adaptive:
             sol = with_bound(maps, sol)
-        cols = _length3_columns(sol, T, k)
+        cols = length3_columns(sol, T, k)
         a, b = sol.reduced.coefficients(sol.y)
         for key, value in cols.items():
             meta[key] = np.asarray(value[0]).tolist()
     else:
         a, b = solve_long_chain(maps, model, z0, zf, T, K, meta)
-    u1, u2 = _piece_coefficients(a, b, T, K, P, k)
+    u1, u2 = piece_coefficients(a, b, T, K, P, k)
     plan = row_plan(z0, u1[0], u2[0], T / P, meta, model)
-    excess = _check_end(plan.final_state[None], zf[None], z0[None], a, b)
+    excess = check_end(plan.final_state[None], zf[None], z0[None], a, b)
     if not excess[0] <= 0.0:
         if adaptive and meta["n_coefficients"] != maps.n_coefficients:
             # a grown basis whose plan rounds off the goal: the default basis may still land
@@ -343,14 +214,6 @@ def _rescaled(problem: Problem, rho: float, K: int, adaptive: bool) -> Plan:
     return Plan._trusted(np.array(problem.start, dtype=np.float64), segments, meta, problem.model)
 
 
-def _rows(values: np.ndarray) -> np.ndarray:
-    """The rows of ``values`` (S, K) as an array of ``S`` lists (rows of different lengths)."""
-    out = np.empty(values.shape[0], dtype=object)
-    for i, row in enumerate(values):
-        out[i] = row.tolist()
-    return out
-
-
 def _solve_batch(problem: Problem, K: int, T: float, adaptive: bool) -> PolynomialBatchPlan:
     """``N`` problems of a chain of length 3 at once; ``batch[i]`` equals the scalar plan
     (where the default basis grew for some problems, the others' inputs carry zero
@@ -361,7 +224,7 @@ def _solve_batch(problem: Problem, K: int, T: float, adaptive: bool) -> Polynomi
     N = z0.shape[0]
     empty = np.all(z0 == zf, axis=1)
     maps = end_condition_maps(K, k)
-    P = _pieces(model)
+    P = n_pieces(model)
     run = np.flatnonzero(~empty)
     sol = solve_length3(maps, z0[run], zf[run], T, bound=not adaptive)
     if not sol.ok.all():
@@ -372,14 +235,14 @@ def _solve_batch(problem: Problem, K: int, T: float, adaptive: bool) -> Polynomi
             f"{', ...' if bad.size > 10 else ''}); plan them with another n_coefficients or "
             f"total_duration"
         )
-    grown = _refinements(sol, z0[run], zf[run], T, K, k) if adaptive else []
+    grown = refinements(sol, z0[run], zf[run], T, K, k) if adaptive else []
     if adaptive:
         # The bounds of the problems that kept the default basis (the others have theirs).
         kept = np.ones(run.size, dtype=bool)
         if grown:
             kept[grown[0][1]] = False
         sol = with_bound(maps, sol, np.flatnonzero(kept))
-    cols_run = _length3_columns(sol, T, k)
+    cols_run = length3_columns(sol, T, k)
     a_run, b_run = sol.reduced.coefficients(sol.y)
     meta = {"method": "min_energy", "total_duration": T, "n_coefficients": K}
     K_top = grown[-1][0] if grown else K
@@ -389,11 +252,11 @@ def _solve_batch(problem: Problem, K: int, T: float, adaptive: bool) -> Polynomi
         # Per problem: the basis used, and the Legendre coefficients in it.
         n_coef = np.full(run.size, K)
         for key in ("legendre_u1", "legendre_u2"):
-            cols_run[key] = _rows(cols_run[key])
+            cols_run[key] = legendre_rows(cols_run[key])
         for K_g, index, sol_g in grown:
             n_coef[index] = K_g
-            for key, value in _length3_columns(sol_g, T, k).items():
-                cols_run[key][index] = _rows(value) if key.startswith("legendre") else value
+            for key, value in length3_columns(sol_g, T, k).items():
+                cols_run[key][index] = legendre_rows(value) if key.startswith("legendre") else value
             a_g, b_g = sol_g.reduced.coefficients(sol_g.y)
             a_run[index, :K_g], b_run[index, :K_g] = a_g, b_g
         cols_run["n_coefficients"] = n_coef
@@ -407,14 +270,14 @@ def _solve_batch(problem: Problem, K: int, T: float, adaptive: bool) -> Polynomi
     a = np.zeros((N, K_top))
     b = np.zeros((N, K_top))
     a[run], b[run] = a_run, b_run
-    u1, u2 = _piece_coefficients(a, b, T, K_top, P, k)
-    empty_meta = _empty_meta(zf[0], T, K)
-    del empty_meta["goal"]
+    u1, u2 = piece_coefficients(a, b, T, K_top, P, k)
+    blank = empty_meta(zf[0], T, K)
+    del blank["goal"]
     batch = PolynomialBatchPlan(
         z0, T, u1, u2, model=model, meta=meta, problem_meta=cols, empty=empty,
-        empty_meta=empty_meta,
+        empty_meta=blank,
     )  # fmt: skip
-    excess = _check_end(batch.final_state, zf, z0, a, b)
+    excess = check_end(batch.final_state, zf, z0, a, b)
     if not np.all(excess[run] <= 0.0):
         bad = run[~(excess[run] <= 0.0)]
         raise SolverError(
