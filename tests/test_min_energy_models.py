@@ -26,6 +26,8 @@ from chainedform.planners.min_energy import (
     default_coefficients,
     min_coefficients,
 )
+from chainedform.planners.min_energy import solve as min_energy_solve
+from chainedform.problem import Problem
 
 GRID = [cf.ChainedForm(k, n) for k in (1, 2, 3) for n in (3, 4, 5, 6)]
 DECLARED = [m for m in GRID if m in SUPPORTED_MODELS]
@@ -247,3 +249,28 @@ def test_feasible_points_satisfy_the_end_conditions():
     assert np.abs(chain.evaluate(points).c).max() <= FEASIBLE_RTOL * scale0
     norms = np.linalg.norm(points, axis=1)
     assert np.all(np.diff(norms) >= 0.0)
+
+
+def test_order3_length5_lands_from_the_last_resort_starts():
+    """Order 3 with length 5: on this problem (a moving start) Levenberg-Marquardt reaches
+    no point of the constraint set from the first wide starts and the SQP converges from
+    no fixed start; the further wide starts of the last stage reach a few, and the plan
+    from them meets the goal (closed form and solve_ivp)."""
+    model = cf.ChainedForm(3, 5)
+    rng = np.random.default_rng(305)
+    _ = rng.uniform(-3, 3, 10)  # the positions of the set's first problem
+    start = model.state(rng.uniform(-3, 3, 5))
+    start[5:] = rng.uniform(-1, 1, 10)
+    goal = model.state(rng.uniform(-3, 3, 5))
+    T = 4.0
+    chain = chain_problem(model, start, goal, T, default_coefficients(model), 8)
+    first = chain_starts(chain, None, 32)
+    assert feasible_points(chain, wide_starts(first, 48)).shape[0] == 0
+    problem = Problem.build(start, goal, model=model, total_duration=T)
+    plan = min_energy_solve(problem)
+    scale = _scale(start, goal)
+    np.testing.assert_allclose(plan.final_state, goal, rtol=0, atol=EXACT_RTOL * scale)
+    sim = cf.simulate(plan, t_eval=np.array([0.0, T]))
+    amplitude = max(scale, float(np.max(np.abs(plan.boundary_states))))
+    np.testing.assert_allclose(sim.final_state, goal, rtol=0, atol=SIM_RTOL * amplitude)
+    assert plan.energy() == pytest.approx(plan.meta["energy"], rel=1e-8)

@@ -44,10 +44,19 @@ LONG_CHAIN_STARTS = 32
 LONG_CHAIN_FIRST = 6
 
 #: Starts of the feasibility search (:func:`wide_starts`), their radii relative to the size
-#: of the fixed starts, and how many of the feasible points reached the SQP polishes.
+#: of the fixed starts, and how many of the feasible points reached the SQP polishes (with
+#: 3, the minimum found hung on which of two feasible points of nearly the same size the
+#: search reached, and on 7 of 120 test problems a lower minimum was missed).
 WIDE_STARTS = 48
 WIDE_RADII = (10.0, 20.0, 40.0, 80.0)
-WIDE_KEEP = 3
+WIDE_KEEP = 4
+
+#: The last resort, only when neither stage converged: the feasibility search from this
+#: many further wide starts (the same seed and radii, continued) and the SQP from the
+#: least energetic feasible points it reaches (on chains of length 5 of order 3, 48 wide
+#: starts reach none on some problems, where a few of these do).
+WIDE_RETRY = 144
+WIDE_RETRY_KEEP = 12
 
 
 def wide_starts(starts: FloatArray, count: int) -> FloatArray:
@@ -81,11 +90,17 @@ def solve_long_chain(
     # Stage 1: the SQP from the feasible points that Levenberg-Marquardt reaches from wide
     # starts (the least energetic few) and from the first fixed starts, together (either
     # alone ends, on some problems, in a minimum of twice the energy of the other's);
-    # stage 2, only if none converged: the other fixed starts.
+    # stage 2, only if none converged: the other fixed starts; stage 3, only if still none
+    # converged: feasible points from more wide starts.
     wide = feasible_points(chain, wide_starts(starts, WIDE_STARTS))[:WIDE_KEEP]
     found = solve_chain(chain, np.vstack([wide, starts[:LONG_CHAIN_FIRST]]))
     if found is None:
         found = solve_chain(chain, starts[LONG_CHAIN_FIRST:])
+    if found is None:
+        more = wide_starts(starts, WIDE_STARTS + WIDE_RETRY)[WIDE_STARTS:]
+        points = feasible_points(chain, more)[:WIDE_RETRY_KEEP]
+        if points.shape[0]:
+            found = solve_chain(chain, points)
     if found is None:
         raise SolverError(
             f"min_energy: no start reached a KKT point of the end conditions on {model} "
