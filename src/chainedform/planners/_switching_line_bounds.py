@@ -48,6 +48,7 @@ class LineBounds:
         "_free",
         "_fx",
         "_k",
+        "_rise",
         "_single",
         "_vanishes_everywhere",
         "_w1",
@@ -73,6 +74,23 @@ class LineBounds:
             self._free, self._const = g2, abs(fx - x2) ** e
         else:  # the free u2 phase goes from x2 to s1; the constant one from s2 to g2
             self._free, self._const = x2, abs(g2 - fx) ** e
+        k = self._k
+        # the per-line factors of rises_from_cusp: beta, the single level's u, w1 e abs(K)**e,
+        # w1 abs(D1)**e, w1 e, w2 e, e - 1, 1 - e, abs(K), K, D1, w2
+        self._rise = (
+            self._free - fx,
+            None if self._single is None else self._single - fx,
+            w1 * e * abs(k) ** e,
+            w1 * abs(d1_total) ** e,
+            w1 * e,
+            w2 * e,
+            e - 1.0,
+            1.0 - e,
+            abs(k),
+            k,
+            d1_total,
+            w2,
+        )
 
     def floor(self, lo: float, hi: float) -> float:
         """A lower bound of ``J`` on ``[lo, hi]`` (``-inf`` if the pole is inside).
@@ -153,17 +171,8 @@ class LineBounds:
         u_cusp, u_far = (ua, uc) if cusp_at_a else (uc, ua)
         lo_u, hi_u = (ua, uc) if ua < uc else (uc, ua)
         near0, far0 = (abs(ua), abs(uc)) if abs(ua) < abs(uc) else (abs(uc), abs(ua))
-        single, free, k, d1, w1, w2 = (
-            self._single,
-            self._free,
-            self._k,
-            self._d1,
-            self._w1,
-            self._w2,
-        )
-        beta = free - fx
+        beta, u_single, w1_e_k, w1_d1, w1_e, w2_e, e_less, one_less, abs_k, k, d1, w2 = self._rise
         at_free = u_cusp == beta
-        u_single = None if single is None else single - fx
         if at_free:
             if u_single is not None and lo_u <= u_single <= hi_u:
                 return False  # the u1 slot vanishes in the piece too
@@ -171,20 +180,20 @@ class LineBounds:
         else:  # the cusp is the single level
             if lo_u <= beta <= hi_u:
                 return False
-            weight = w1 * abs(d1) ** e / far0**e
+            weight = w1_d1 / far0**e
         slope = 0.0
         if abs(u_far) < abs(u_cusp):  # w2 abs(u)**e decreases toward the pole
-            slope += w2 * e * near0 ** (e - 1.0)
+            slope += w2_e * near0**e_less
         elif k != 0.0:  # w1 abs(K / u)**e decreases away from it
-            slope += w1 * e * abs(k) ** e * near0 ** (-e - 1.0)
+            slope += w1_e_k * near0 ** (-e - 1.0)
         if at_free:  # w1 abs(D1 - K / u)**e, monotone (its zero is outside)
             v_cusp, v_far = abs(d1 - k / u_cusp), abs(d1 - k / u_far)
             if v_far < v_cusp:
                 if v_far == 0.0:
                     return False
-                slope += w1 * e * v_far ** (e - 1.0) * abs(k) / near0**2
+                slope += w1_e * v_far**e_less * abs_k / near0**2
         else:  # w2 abs(u - beta)**e, monotone (beta is outside)
             b_cusp, b_far = abs(u_cusp - beta), abs(u_far - beta)
             if b_far < b_cusp:
-                slope += w2 * e * b_far ** (e - 1.0)
-        return weight >= slope * (hi_u - lo_u) ** (1.0 - e) * (1.0 + RISE_RTOL)
+                slope += w2_e * b_far**e_less
+        return weight >= slope * (hi_u - lo_u) ** one_less * (1.0 + RISE_RTOL)
