@@ -247,3 +247,27 @@ def test_a_grown_basis_that_misses_the_goal_falls_back_to_the_default(monkeypatc
     )
     assert plan.meta["n_coefficients"] == 8
     assert plan.meta == fixed.meta
+
+
+#: A problem whose basis would grow to 12 functions, where the plan's power series round
+#: off the goal by more than the planners' tolerance (relative 1.4e-9 of its scale): the
+#: plan comes from the next smaller basis.
+ROUNDING_START = (-0.8221771680095267, -0.7030607588128235, -1.5070205878177108)
+ROUNDING_GOAL = (-1.029825877874179, 0.4184801988737066, 0.9239854119141855)
+ROUNDING_T = 3.183589971880227
+
+
+def test_a_basis_too_large_to_land_gives_way_to_the_next_smaller_one():
+    plan = cf.plan(ROUNDING_START, ROUNDING_GOAL, method="min_energy", total_duration=ROUNDING_T)
+    fixed8 = cf.plan(
+        ROUNDING_START, ROUNDING_GOAL, method="min_energy", total_duration=ROUNDING_T,
+        n_coefficients=8,
+    )  # fmt: skip
+    assert plan.status["relative_error"] <= 1e-9
+    assert plan.meta["energy"] < fixed8.meta["energy"]
+    # The batch plans it in the same basis, with the same energy.
+    z0 = np.array([[*ROUNDING_START, 0, 0, 0], [3.0, 0.5, 1.0, 0, 0, 0]])
+    zf = np.array([[*ROUNDING_GOAL, 0, 0, 0], [0.0] * 6])
+    batch = cf.plan(z0, zf, method="min_energy", total_duration=ROUNDING_T)
+    assert batch[0].meta["n_coefficients"] == plan.meta["n_coefficients"]
+    assert batch[0].energy() == pytest.approx(plan.energy(), rel=1e-10)

@@ -76,11 +76,11 @@ from ._min_energy_basis import (
     refinements,
 )
 from ._min_energy_bound import GAP_TOL
-from ._min_energy_length3 import solve_length3, with_bound
+from ._min_energy_length3 import Length3Solution, solve_length3, with_bound
 from ._min_energy_long import solve_long_chain
 from ._registry import plan as _plan
 from ._registry import register_planner
-from ._verify import chain_weights
+from ._verify import GOAL_RTOL, chain_weights, end_error
 
 __all__ = [
     "DEFAULT_DURATION",
@@ -147,35 +147,63 @@ def _solve(problem: Problem, K: int, adaptive: bool) -> Plan | PolynomialBatchPl
         return _rescaled(problem, rho, K, adaptive)
     k = model.order
     maps = end_condition_maps(K, k)
-    P = n_pieces(model)
     meta: dict[str, Any] = {"method": "min_energy", "goal": zf.tolist(), "total_duration": T,
                             "n_coefficients": K}  # fmt: skip
-    if model.length == 3:
-        sol = solve_length3(maps, z0[None], zf[None], T, bound=not adaptive)
-        if not sol.ok[0]:
-            raise SolverError(_fail_message(model, z0, zf, T, K))
-        grown = refinements(sol, z0[None], zf[None], T, K, k) if adaptive else []
-        if grown:
-            K, _, sol = grown[-1]
-            meta["n_coefficients"] = K
-        elif adaptive:
-            sol = with_bound(maps, sol)
-        cols = length3_columns(sol, T, k)
-        a, b = sol.reduced.coefficients(sol.y)
-        for key, value in cols.items():
-            meta[key] = np.asarray(value[0]).tolist()
-    else:
+    if model.length != 3:
         a, b = solve_long_chain(maps, model, z0, zf, T, K, meta)
-    u1, u2 = piece_coefficients(a, b, T, K, P, k)
-    plan = row_plan(z0, u1[0], u2[0], T / P, meta, model)
-    excess = check_end(plan.final_state[None], zf[None], z0[None], a, b)
-    if not excess[0] <= 0.0:
-        if adaptive and meta["n_coefficients"] != maps.n_coefficients:
-            # a grown basis whose plan rounds off the goal: the default basis may still land
-            return _solve(problem, maps.n_coefficients, False)
+        return _checked(_row_plan(problem, a, b, K, T, meta))
+    sol = solve_length3(maps, z0[None], zf[None], T, bound=not adaptive)
+    if not sol.ok[0]:
+        raise SolverError(_fail_message(model, z0, zf, T, K))
+    grown = refinements(sol, z0[None], zf[None], T, K, k) if adaptive else []
+    # The largest basis first. Its power series are larger, so where its plan rounds off the
+    # goal (its own check, or the planner contract's GOAL_RTOL of the problem's scale) the
+    # next smaller basis is planned instead, down to the default one.
+    for K_g, _, sol_g in reversed(grown):
+        a_g, b_g = _length3_coefficients(sol_g, T, k, meta, K_g)
+        plan, excess = _row_plan(problem, a_g, b_g, K_g, T, meta)
+        if excess <= 0.0 and _lands(plan, problem):
+            return plan
+    if adaptive:
+        sol = with_bound(maps, sol)
+    a, b = _length3_coefficients(sol, T, k, meta, K)
+    return _checked(_row_plan(problem, a, b, K, T, meta))
+
+
+def _length3_coefficients(
+    sol: Length3Solution, T: float, k: int, meta: dict[str, Any], K: int
+) -> tuple[FloatArray, FloatArray]:
+    """The coefficients ``(a, b)`` (1, K) of a one-problem solution; its columns into ``meta``."""
+    meta["n_coefficients"] = K
+    for key, value in length3_columns(sol, T, k).items():
+        meta[key] = np.asarray(value[0]).tolist()
+    return sol.reduced.coefficients(sol.y)
+
+
+def _row_plan(
+    problem: Problem, a: FloatArray, b: FloatArray, K: int, T: float, meta: dict[str, Any]
+) -> tuple[Plan, float]:
+    """The plan of coefficients ``a``, ``b`` (1, K) and its end excess (:func:`check_end`)."""
+    model = problem.model
+    P = n_pieces(model)
+    u1, u2 = piece_coefficients(a, b, T, K, P, model.order)
+    plan = row_plan(problem.start, u1[0], u2[0], T / P, dict(meta), model)
+    excess = check_end(plan.final_state[None], problem.goal[None], problem.start[None], a, b)
+    return plan, float(excess[0])
+
+
+def _lands(plan: Plan, problem: Problem) -> bool:
+    """Whether the plan's exact end is the goal to ``GOAL_RTOL`` of the problem's scale."""
+    error = end_error(plan.final_state.tolist(), problem.values[1])
+    return error <= GOAL_RTOL * problem.scale
+
+
+def _checked(planned: tuple[Plan, float]) -> Plan:
+    plan, excess = planned
+    if not excess <= 0.0:
         raise SolverError(
             f"min_energy: the plan misses the goal by more than its tolerance "
-            f"({excess[0]:.3g} over); try a smaller n_coefficients"
+            f"({excess:.3g} over); try a smaller n_coefficients"
         )
     return plan
 
@@ -224,7 +252,6 @@ def _solve_batch(problem: Problem, K: int, T: float, adaptive: bool) -> Polynomi
     N = z0.shape[0]
     empty = np.all(z0 == zf, axis=1)
     maps = end_condition_maps(K, k)
-    P = n_pieces(model)
     run = np.flatnonzero(~empty)
     sol = solve_length3(maps, z0[run], zf[run], T, bound=not adaptive)
     if not sol.ok.all():
@@ -236,29 +263,80 @@ def _solve_batch(problem: Problem, K: int, T: float, adaptive: bool) -> Polynomi
             f"total_duration"
         )
     grown = refinements(sol, z0[run], zf[run], T, K, k) if adaptive else []
-    if adaptive:
-        # The bounds of the problems that kept the default basis (the others have theirs).
-        kept = np.ones(run.size, dtype=bool)
+    # active[r][i]: problem grown[r][1][i] uses rung r (or a larger one); a grown problem
+    # whose plan rounds off the goal is demoted a rung and the batch assembled again, as
+    # the scalar planner does (the larger bases have the larger power series).
+    active = [np.ones(index.size, dtype=bool) for _, index, _ in grown]
+    bounded = np.zeros(run.size, dtype=bool)
+    while True:
+        top = np.full(run.size, -1)
+        for r, (_, index, _) in enumerate(grown):
+            top[index[active[r]]] = r
+        if adaptive and not np.all(bounded[top < 0]):
+            # the bounds of the problems on the default basis (the others have theirs)
+            rows = np.flatnonzero((top < 0) & ~bounded)
+            sol = with_bound(maps, sol, rows)
+            bounded[rows] = True
+        batch, a, b = _assembled(problem, sol, grown, active, run, K, T)
+        excess = check_end(batch.final_state, zf, z0, a, b)
+        lands = excess <= 0.0
         if grown:
-            kept[grown[0][1]] = False
-        sol = with_bound(maps, sol, np.flatnonzero(kept))
+            error = np.max(np.abs(batch.final_state - zf), axis=1)
+            lands &= error <= GOAL_RTOL * problem.row_scales()
+        demote = np.flatnonzero(~lands[run] & (top >= 0))
+        if not demote.size:
+            break
+        for j in demote:
+            r = top[j]
+            active[r][np.flatnonzero(grown[r][1] == j)] = False
+    if not np.all(excess[run] <= 0.0):
+        bad = run[~(excess[run] <= 0.0)]
+        raise SolverError(
+            f"min_energy: {bad.size} of {N} plans miss their goal by more than the tolerance "
+            f"(indices {bad[:10].tolist()}); try a smaller n_coefficients"
+        )
+    return batch
+
+
+def _assembled(
+    problem: Problem,
+    sol: Length3Solution,
+    grown: list[tuple[int, np.ndarray, Length3Solution]],
+    active: list[np.ndarray],
+    run: np.ndarray,
+    K: int,
+    T: float,
+) -> tuple[PolynomialBatchPlan, FloatArray, FloatArray]:
+    """The batch plan of problems ``run`` (the others empty) in their bases: the default
+    one, or rung ``r`` of ``grown`` where ``active[r]`` says so; with its coefficients
+    ``(a, b)`` (N, K_top)."""
+    model = problem.model
+    k = model.order
+    z0, zf = np.asarray(problem.start), np.asarray(problem.goal)
+    N = z0.shape[0]
+    empty = np.all(z0 == zf, axis=1)
     cols_run = length3_columns(sol, T, k)
     a_run, b_run = sol.reduced.coefficients(sol.y)
     meta = {"method": "min_energy", "total_duration": T, "n_coefficients": K}
-    K_top = grown[-1][0] if grown else K
+    K_top = max([K] + [K_g for (K_g, _, _), on in zip(grown, active, strict=True) if on.any()])
     a_run = np.pad(a_run, ((0, 0), (0, K_top - K)))
     b_run = np.pad(b_run, ((0, 0), (0, K_top - K)))
-    if grown:
+    if K_top > K:
         # Per problem: the basis used, and the Legendre coefficients in it.
         n_coef = np.full(run.size, K)
         for key in ("legendre_u1", "legendre_u2"):
             cols_run[key] = legendre_rows(cols_run[key])
-        for K_g, index, sol_g in grown:
-            n_coef[index] = K_g
+        for (K_g, index, sol_g), on in zip(grown, active, strict=True):
+            if not on.any():
+                continue
+            rows = index[on]
+            n_coef[rows] = K_g
             for key, value in length3_columns(sol_g, T, k).items():
-                cols_run[key][index] = legendre_rows(value) if key.startswith("legendre") else value
+                value = value[on]
+                cols_run[key][rows] = legendre_rows(value) if key.startswith("legendre") else value
             a_g, b_g = sol_g.reduced.coefficients(sol_g.y)
-            a_run[index, :K_g], b_run[index, :K_g] = a_g, b_g
+            a_run[rows, :K_g], b_run[rows, :K_g] = a_g[on], b_g[on]
+            a_run[rows, K_g:], b_run[rows, K_g:] = 0.0, 0.0
         cols_run["n_coefficients"] = n_coef
         del meta["n_coefficients"]
     cols: dict[str, np.ndarray] = {}
@@ -270,6 +348,7 @@ def _solve_batch(problem: Problem, K: int, T: float, adaptive: bool) -> Polynomi
     a = np.zeros((N, K_top))
     b = np.zeros((N, K_top))
     a[run], b[run] = a_run, b_run
+    P = n_pieces(model)
     u1, u2 = piece_coefficients(a, b, T, K_top, P, k)
     blank = empty_meta(zf[0], T, K)
     del blank["goal"]
@@ -277,14 +356,7 @@ def _solve_batch(problem: Problem, K: int, T: float, adaptive: bool) -> Polynomi
         z0, T, u1, u2, model=model, meta=meta, problem_meta=cols, empty=empty,
         empty_meta=blank,
     )  # fmt: skip
-    excess = check_end(batch.final_state, zf, z0, a, b)
-    if not np.all(excess[run] <= 0.0):
-        bad = run[~(excess[run] <= 0.0)]
-        raise SolverError(
-            f"min_energy: {bad.size} of {N} plans miss their goal by more than the tolerance "
-            f"(indices {bad[:10].tolist()}); try a smaller n_coefficients"
-        )
-    return batch
+    return batch, a, b
 
 
 def min_energy(
