@@ -413,6 +413,47 @@ def test_first_order_line_minima_beat_a_dense_scan_of_the_piece(seed: int) -> No
             assert found <= scan * (1 + 1e-12) + 1e-300
 
 
+@pytest.mark.parametrize("order", [1, 2, 3])
+def test_line_grid_matches_the_cost_at_the_clipped_levels(order: int) -> None:
+    """The line grid (cached powers, levels beyond the bound set to J at the bound) is ``J``
+    at every clipped grid level: inf at the same places, equal values up to rounding."""
+    from chainedform.planners._level_costs import LevelProblem
+    from chainedform.planners._line_search import UNIT_GRID, _clip_row, _free_grid
+
+    rng = np.random.default_rng(order)
+    for _ in range(100):
+        x2, g2, d1, d3 = (float(v) for v in rng.uniform(-10, 10, 4))
+        if rng.random() < 0.2:
+            d3 = x2 * d1  # the single level on a line: its u1 slot vanishes there
+        w1, w2 = (float(v) for v in rng.uniform(0.3, 3.0, 2))
+        b = max(abs(x2), abs(g2)) * float(rng.uniform(1.0, 1.5))
+        problem = LevelProblem(x2, g2, d1, d3, w1, w2, order)
+        lines = [(0, x2), (1, g2), (0, -b), (0, b), (1, -b), (1, b)]
+        radius = float(rng.uniform(0.1, 30.0))
+        padded = _free_grid(lines, problem, radius)
+        assert padded is not None
+        y = np.clip(np.add.outer([fx for _, fx in lines], radius * UNIT_GRID), -b, b)
+        s1, s2 = y.copy(), y.copy()
+        for r, (wk, fx) in enumerate(lines):
+            (s1 if wk == 0 else s2)[r] = fx
+            at_bound = {
+                yk: problem.cost(fx, yk) if wk == 0 else problem.cost(yk, fx)
+                for yk in (-b, b)
+                if yk != fx
+            }
+            _clip_row(padded[r], fx, radius, b, at_bound)
+        got, want = padded[:, 1:-1], problem.grid(s1, s2)
+        finite = np.isfinite(want)
+        assert np.array_equal(np.isfinite(got), finite)
+        # The grid uses u = radius * unit, the cost the rounded level fx + u: beside the
+        # pole (u ~ radius / 2304) they differ by ulp(fx) / u ~ 1e-11 relative, and J
+        # ~ 1 / u**(1/k) there (1e-9 relative covers it); beside the single level a
+        # vanishing slot of size 1e-15 enters as its root (1e-15**(1/3) = 1e-5 of the scale)
+        scale = 1.0 + abs(x2) + abs(g2) + abs(d1) + abs(d3)
+        tol = 1e-9 * want[finite] + 1e-4 * scale ** (1.0 / order) * (order > 1)
+        assert np.all(np.abs(got[finite] - want[finite]) <= tol)
+
+
 def test_minimum_beside_the_bound_is_found() -> None:
     """Regression: a line minimum between the last free grid level and the bound was missed.
 

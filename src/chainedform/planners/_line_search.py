@@ -7,6 +7,7 @@ each line one level is fixed at ``fx`` and the other, ``y``, is free; the cost
 
 from __future__ import annotations
 
+import bisect
 import itertools
 import math
 from collections.abc import Callable
@@ -150,6 +151,28 @@ def _free_grid(
     return values
 
 
+def _clip_row(
+    row: FloatArray, fx: float, radius: float, bound: float, at_kinks: dict[float, float]
+) -> None:
+    """Set the padded grid ``row`` of the line fixed at ``fx`` to ``J`` at the bound where
+    its level ``fx + radius * unit`` lies beyond ``[-bound, bound]``.
+
+    ``at_kinks`` holds ``J`` at the levels ``-bound`` and ``bound`` (absent: the pole).
+    """
+    level = fx + radius * UNIT_GRID[0]
+    if level < -bound:  # the first column at or above -bound
+        first = bisect.bisect_left(
+            range(GRID_POINTS), -bound, key=lambda col: fx + radius * _UNIT_LIST[col]
+        )
+        row[1 : 1 + first] = at_kinks.get(-bound, math.inf)
+    level = fx + radius * UNIT_GRID[-1]
+    if level > bound:  # the first column above bound
+        last = bisect.bisect_right(
+            range(GRID_POINTS), bound, key=lambda col: fx + radius * _UNIT_LIST[col]
+        )
+        row[1 + last : 1 + GRID_POINTS] = at_kinks.get(bound, math.inf)
+
+
 def _general_grid(
     lines: list[tuple[int, float]], problem: LevelProblem, radius: float, bound: float | None
 ) -> tuple[FloatArray, FloatArray]:
@@ -217,17 +240,21 @@ def minimise_on_lines(
     cost = problem.cost
     known_pair, known_value = (None, math.inf) if known is None else (known[:2], known[2])
     finite_kinks: list[set[float]] = []  # per line: the kinks of finite cost
+    kink_values: list[dict[float, float]] = []  # per line: J at every kink (inf: the pole)
     for wk, fx in lines:
         finite = set()
+        values_here = {}
         for yk in kinks:
             if yk != fx:
                 pair = (fx, yk) if wk == 0 else (yk, fx)
                 vk = known_value if pair == known_pair else cost(*pair)
+                values_here[yk] = vk
                 if vk < math.inf:
                     finite.add(yk)
                 if best is None or vk < best[0]:
                     best = (vk, *pair)
         finite_kinks.append(finite)
+        kink_values.append(values_here)
     if best is not None:
         best_value = min(best_value, best[0])
     # Search interval: J >= w2 abs(s1 - s2)**(1/k), so abs(y - fixed) <= (J_best / w2)**k.
@@ -238,13 +265,22 @@ def minimise_on_lines(
         radius = 16.0 * size**2
     fixed = [fx for _, fx in lines]
     clipped = math.isfinite(b) and max(map(abs, fixed)) + radius > b
-    padded = None if clipped else _free_grid(lines, problem, radius)
+    padded = _free_grid(lines, problem, radius)
     level_at: Callable[[int, int], float]
-    if padded is not None:
+    if padded is not None and not clipped:
 
         def level_at(r: int, col: int) -> float:
             """The grid level ``fx + radius * unit`` (as numpy rounds it)."""
             return fixed[r] + radius * _UNIT_LIST[col]
+
+    elif padded is not None:
+        # levels beyond the bound are clipped to it: J there is J at the bound, a kink
+        for r, fx in enumerate(fixed):
+            _clip_row(padded[r], fx, radius, b, kink_values[r])
+
+        def level_at(r: int, col: int) -> float:
+            """The grid level ``fx + radius * unit`` clipped to the bound."""
+            return min(max(fixed[r] + radius * _UNIT_LIST[col], -b), b)
 
     else:
         padded, y = _general_grid(lines, problem, radius, b if clipped else None)
