@@ -6,13 +6,18 @@ conditions are polynomial (:mod:`._min_energy_chain`) and a trust-region SQP
 feasible points that Levenberg-Marquardt reaches from wide starts about the optimum of the
 chain's first three coordinates (:func:`wide_starts`) together with the first fixed starts
 of :func:`._min_energy_sqp.chain_starts`, then, if none converged, from the other fixed
-starts. Those three coordinates alone are a relaxation of the problem (the same unknowns,
-fewer constraints), so their dual lower bound (:mod:`._min_energy_bound`) bounds this one
-too.
+starts, and last, if still none converged, from the feasible points reached from further
+wide starts. Those three coordinates alone are a relaxation of the problem (the same
+unknowns, fewer constraints), so their dual lower bound (:mod:`._min_energy_bound`) bounds
+this one too.
 
 Measured on 20 random problems per model (positions in ``[-3, 3]``, ``T = 4``): with the
 fixed starts alone, order 2 with length 5 landed on 10, order 3 with length 5 on 5, order
-1 with length 6 on 18; with the feasible starts added, on 20, 15 and 20.
+1 with length 6 on 18; with the feasible starts added, on 20, 15 and 20. On 20 others
+(half the starts moving for orders 2 and 3): order 3 with length 5 on 18 without the last
+stage, on 20 with it; order 2 with length 6 on 14 (on the others Levenberg-Marquardt
+reaches one feasible point or none, even from 192 wide starts, and the SQP converges from
+none), order 3 with length 6 on 5 (the same, with the largest basis).
 """
 
 from __future__ import annotations
