@@ -105,6 +105,8 @@ def best_levels(
     # candidates in order (the first of equal costs wins)
     best_value = math.inf
     best_pt: tuple[float, float] | None = None
+    best_choice: LevelChoice | None = None  # the best point's choice, where already built
+    choice: LevelChoice | None
     known = None  # the three-phase point's cost, a candidate of the line search too
     bounded = bound is not None
     for s1, s2 in points:
@@ -115,13 +117,14 @@ def best_levels(
                 continue
             if family == "paper" and s1 != 0.0:
                 continue
-            value = problem.choice(s1, s2).cost
+            single_choice = problem.choice(s1, s2)
+            choice, value = single_choice, single_choice.cost
         else:
-            value = problem.cost(s1, s2)
+            choice, value = None, problem.cost(s1, s2)
             if known is None and s1 == x2 and s2 == g2:
                 known = (s1, s2, value)
         if best_pt is None or value < best_value:
-            best_value, best_pt = value, (s1, s2)
+            best_value, best_pt, best_choice = value, (s1, s2), choice
     # Lower bound on a line with one level fixed at a: the u2 phases travel at least
     # x2 -> a -> g2 and abs(d1)**e + abs(d2)**e >= abs(D1)**e (subadditivity of concave
     # powers), so J >= w2 (abs(a - x2)**e + abs(g2 - a)**e) + w1 abs(D1)**e; lines that cannot
@@ -134,13 +137,13 @@ def best_levels(
     ]
     if lines:
         found = minimise_on_lines(lines, problem, b, best_value, single, known)
-        if found is not None and found[0] != found[1]:  # (the pole costs inf: never better)
-            choice = problem.choice(found[0], found[1])
-            if choice.cost < best_value:
-                return choice
+        # (the pole s1 == s2 costs inf: never better)
+        if found is not None and found[0] != found[1]:
+            if problem.cost(found[0], found[1]) < best_value:
+                return problem.choice(found[0], found[1])
     if best_pt is None or not math.isfinite(best_value):
         raise ValueError(
             f"sequence={family!r} has no admissible levels here (the u1 displacements would "
             "overflow: xi2_0 and xi2_f are too close); use sequence='two_level'"
         )
-    return problem.choice(best_pt[0], best_pt[1])
+    return best_choice if best_choice is not None else problem.choice(best_pt[0], best_pt[1])
