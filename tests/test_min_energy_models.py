@@ -61,7 +61,8 @@ def test_declared_models():
     for k in range(1, 7):
         assert cf.ChainedForm(k, 3) in SUPPORTED_MODELS
     for model in GRID:
-        assert (model in SUPPORTED_MODELS) == (model.order + model.length <= 7)
+        declared = model.length <= 5 or (model.order, model.length) == (1, 6)
+        assert (model in SUPPORTED_MODELS) == declared, model
     assert cf.get_method("min_energy").capabilities.moving_start == SUPPORTED_MODELS
     assert cf.ChainedForm(7, 3) not in SUPPORTED_MODELS
     with pytest.raises(ValueError, match="does not plan for"):

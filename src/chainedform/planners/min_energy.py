@@ -97,16 +97,13 @@ DEFAULT_DURATION = 4.0
 #: The models ``min_energy`` plans for: every order up to 6 with length 3 (the certified
 #: quadratic program), and the longer chains on which the local search of
 #: :mod:`._min_energy_long` reached the goal on every one of 20 random problems (positions in
-#: ``[-3, 3]``, at rest and, for order 2, moving): orders 1 to 3 with length 4, orders 1
-#: and 2 with length 5, order 1 with length 6. Elsewhere polynomials of degree at most 11
-#: served fewer problems: order 3 with length 5 on 15 of 20, orders 2 and 3 with length 6
-#: on fewer, order 7 with length 3 (5 free coefficients per input for 7 conditions) on 15
-#: (the others raise ``SolverError``); plan those with ``ocp``.
+#: ``[-3, 3]``, at rest and, for orders 2 and 3, moving): orders 1 to 3 with lengths 4 and
+#: 5, order 1 with length 6. Elsewhere polynomials of degree at most 11 served fewer
+#: problems: order 2 with length 6 on 14 of 20 (19 with 12 functions per input), order 3
+#: with length 6 on 5, order 7 with length 3 (5 free coefficients per input for 7
+#: conditions) on 16 (the others raise ``SolverError``); plan those with ``ocp``.
 SUPPORTED_MODELS = (
-    ModelSet.of((1, 2, 3, 4, 5, 6), (3,))
-    | ModelSet.of((1, 2, 3), (4,))
-    | ModelSet.of((1, 2), (5,))
-    | ModelSet.of((1,), (6,))
+    ModelSet.of((1, 2, 3, 4, 5, 6), (3,)) | ModelSet.of((1, 2, 3), (4, 5)) | ModelSet.of((1,), (6,))
 )
 
 #: Models planned in batches (``(N, n_states)`` arrays in one vectorised call): length 3.
