@@ -232,15 +232,15 @@ def test_gain_indicator_equals_the_full_residual_on_every_order(order):
 def test_a_grown_basis_that_misses_the_goal_falls_back_to_the_default(monkeypatch):
     """Where the larger basis's plan rounds off the goal, the default basis is planned
     (and checked) instead of raising."""
-    from chainedform.planners import min_energy as me
+    from chainedform.planners import _min_energy_assembly as assembly
 
-    check = me.check_end
+    check = assembly.check_end
 
     def grown_misses(final, zf, z0, a, b):
         excess = check(final, zf, z0, a, b)
         return excess + 1.0 if a.shape[1] > 8 else excess
 
-    monkeypatch.setattr(me, "check_end", grown_misses)
+    monkeypatch.setattr(assembly, "check_end", grown_misses)
     plan = cf.plan(HARD_START, HARD_GOAL, method="min_energy", total_duration=HARD_T)
     fixed = cf.plan(
         HARD_START, HARD_GOAL, method="min_energy", total_duration=HARD_T, n_coefficients=8

@@ -13,21 +13,30 @@ from typing import Any
 import numpy as np
 
 from .._validation import FloatArray
+from ..errors import SolverError
 from ..model import ChainedForm
+from ..plans import Plan
+from ..polynomial_batch import row_plan
+from ..problem import Problem
 from ._legendre import piece_maps
 from ._min_energy_bound import GAP_TOL, relative_gap
 from ._min_energy_length3 import Length3Solution
 from ._min_energy_long import LONG_CHAIN_PIECES
+from ._verify import GOAL_RTOL, end_error
 
 __all__ = [
     "END_RTOL",
     "SHORT_CHAIN_PIECES",
     "check_end",
+    "checked",
     "empty_meta",
+    "lands",
     "legendre_rows",
+    "length3_coefficients",
     "length3_columns",
     "n_pieces",
     "piece_coefficients",
+    "row_plan_of",
 ]
 
 #: Largest accepted end error of the returned plan, relative to the problem's position scale
@@ -108,3 +117,41 @@ def legendre_rows(values: np.ndarray) -> np.ndarray:
     for i, row in enumerate(values):
         out[i] = row.tolist()
     return out
+
+
+def length3_coefficients(
+    sol: Length3Solution, T: float, k: int, meta: dict[str, Any], K: int
+) -> tuple[FloatArray, FloatArray]:
+    """The coefficients ``(a, b)`` (1, K) of a one-problem solution; its columns into ``meta``."""
+    meta["n_coefficients"] = K
+    for key, value in length3_columns(sol, T, k).items():
+        meta[key] = np.asarray(value[0]).tolist()
+    return sol.reduced.coefficients(sol.y)
+
+
+def row_plan_of(
+    problem: Problem, a: FloatArray, b: FloatArray, K: int, T: float, meta: dict[str, Any]
+) -> tuple[Plan, float]:
+    """The plan of coefficients ``a``, ``b`` (1, K) and its end excess (:func:`check_end`)."""
+    model = problem.model
+    P = n_pieces(model)
+    u1, u2 = piece_coefficients(a, b, T, K, P, model.order)
+    plan = row_plan(problem.start, u1[0], u2[0], T / P, dict(meta), model)
+    excess = check_end(plan.final_state[None], problem.goal[None], problem.start[None], a, b)
+    return plan, float(excess[0])
+
+
+def lands(plan: Plan, problem: Problem) -> bool:
+    """Whether the plan's exact end is the goal to ``GOAL_RTOL`` of the problem's scale."""
+    error = end_error(plan.final_state.tolist(), problem.values[1])
+    return error <= GOAL_RTOL * problem.scale
+
+
+def checked(planned: tuple[Plan, float]) -> Plan:
+    plan, excess = planned
+    if not excess <= 0.0:
+        raise SolverError(
+            f"min_energy: the plan misses the goal by more than its tolerance "
+            f"({excess:.3g} over); try a smaller n_coefficients"
+        )
+    return plan

@@ -56,17 +56,21 @@ from ..errors import SolverError
 from ..model import ChainedForm
 from ..plans import Plan
 from ..polynomial import PolynomialSegment
-from ..polynomial_batch import PolynomialBatchPlan, row_plan
+from ..polynomial_batch import PolynomialBatchPlan
 from ..problem import Problem
 from ._capabilities import Capabilities, ModelSet
 from ._legendre import end_condition_maps
 from ._min_energy_assembly import (
     check_end,
+    checked,
     empty_meta,
+    lands,
     legendre_rows,
+    length3_coefficients,
     length3_columns,
     n_pieces,
     piece_coefficients,
+    row_plan_of,
 )
 from ._min_energy_basis import (
     MAX_COEFFICIENTS,
@@ -80,7 +84,7 @@ from ._min_energy_length3 import Length3Solution, solve_length3, with_bound
 from ._min_energy_long import solve_long_chain
 from ._registry import plan as _plan
 from ._registry import register_planner
-from ._verify import GOAL_RTOL, chain_weights, end_error
+from ._verify import GOAL_RTOL, chain_weights
 
 __all__ = [
     "DEFAULT_DURATION",
@@ -148,7 +152,7 @@ def _solve(problem: Problem, K: int, adaptive: bool) -> Plan | PolynomialBatchPl
                             "n_coefficients": K}  # fmt: skip
     if model.length != 3:
         a, b = solve_long_chain(maps, model, z0, zf, T, K, meta)
-        return _checked(_row_plan(problem, a, b, K, T, meta))
+        return checked(row_plan_of(problem, a, b, K, T, meta))
     sol = solve_length3(maps, z0[None], zf[None], T, bound=not adaptive)
     if not sol.ok[0]:
         raise SolverError(_fail_message(model, z0, zf, T, K))
@@ -157,52 +161,14 @@ def _solve(problem: Problem, K: int, adaptive: bool) -> Plan | PolynomialBatchPl
     # goal (its own check, or the planner contract's GOAL_RTOL of the problem's scale) the
     # next smaller basis is planned instead, down to the default one.
     for K_g, _, sol_g in reversed(grown):
-        a_g, b_g = _length3_coefficients(sol_g, T, k, meta, K_g)
-        plan, excess = _row_plan(problem, a_g, b_g, K_g, T, meta)
-        if excess <= 0.0 and _lands(plan, problem):
+        a_g, b_g = length3_coefficients(sol_g, T, k, meta, K_g)
+        plan, excess = row_plan_of(problem, a_g, b_g, K_g, T, meta)
+        if excess <= 0.0 and lands(plan, problem):
             return plan
     if adaptive:
         sol = with_bound(maps, sol)
-    a, b = _length3_coefficients(sol, T, k, meta, K)
-    return _checked(_row_plan(problem, a, b, K, T, meta))
-
-
-def _length3_coefficients(
-    sol: Length3Solution, T: float, k: int, meta: dict[str, Any], K: int
-) -> tuple[FloatArray, FloatArray]:
-    """The coefficients ``(a, b)`` (1, K) of a one-problem solution; its columns into ``meta``."""
-    meta["n_coefficients"] = K
-    for key, value in length3_columns(sol, T, k).items():
-        meta[key] = np.asarray(value[0]).tolist()
-    return sol.reduced.coefficients(sol.y)
-
-
-def _row_plan(
-    problem: Problem, a: FloatArray, b: FloatArray, K: int, T: float, meta: dict[str, Any]
-) -> tuple[Plan, float]:
-    """The plan of coefficients ``a``, ``b`` (1, K) and its end excess (:func:`check_end`)."""
-    model = problem.model
-    P = n_pieces(model)
-    u1, u2 = piece_coefficients(a, b, T, K, P, model.order)
-    plan = row_plan(problem.start, u1[0], u2[0], T / P, dict(meta), model)
-    excess = check_end(plan.final_state[None], problem.goal[None], problem.start[None], a, b)
-    return plan, float(excess[0])
-
-
-def _lands(plan: Plan, problem: Problem) -> bool:
-    """Whether the plan's exact end is the goal to ``GOAL_RTOL`` of the problem's scale."""
-    error = end_error(plan.final_state.tolist(), problem.values[1])
-    return error <= GOAL_RTOL * problem.scale
-
-
-def _checked(planned: tuple[Plan, float]) -> Plan:
-    plan, excess = planned
-    if not excess <= 0.0:
-        raise SolverError(
-            f"min_energy: the plan misses the goal by more than its tolerance "
-            f"({excess:.3g} over); try a smaller n_coefficients"
-        )
-    return plan
+    a, b = length3_coefficients(sol, T, k, meta, K)
+    return checked(row_plan_of(problem, a, b, K, T, meta))
 
 
 def _rescaled(problem: Problem, rho: float, K: int, adaptive: bool) -> Plan:
