@@ -418,7 +418,7 @@ def test_line_grid_matches_the_cost_at_the_clipped_levels(order: int) -> None:
     """The line grid (cached powers, levels beyond the bound set to J at the bound) is ``J``
     at every clipped grid level: inf at the same places, equal values up to rounding."""
     from chainedform.planners._level_costs import LevelProblem
-    from chainedform.planners._line_search import UNIT_GRID, _clip_row, _free_grid
+    from chainedform.planners._line_grid import UNIT_GRID, clip_row, free_grid
 
     rng = np.random.default_rng(order)
     for _ in range(100):
@@ -430,7 +430,7 @@ def test_line_grid_matches_the_cost_at_the_clipped_levels(order: int) -> None:
         problem = LevelProblem(x2, g2, d1, d3, w1, w2, order)
         lines = [(0, x2), (1, g2), (0, -b), (0, b), (1, -b), (1, b)]
         radius = float(rng.uniform(0.1, 30.0))
-        padded = _free_grid(lines, problem, radius)
+        padded = free_grid(lines, problem, radius)
         assert padded is not None
         y = np.clip(np.add.outer([fx for _, fx in lines], radius * UNIT_GRID), -b, b)
         s1, s2 = y.copy(), y.copy()
@@ -441,7 +441,7 @@ def test_line_grid_matches_the_cost_at_the_clipped_levels(order: int) -> None:
                 for yk in (-b, b)
                 if yk != fx
             }
-            _clip_row(padded[r], fx, radius, b, at_bound)
+            clip_row(padded[r], fx, radius, b, at_bound)
         got, want = padded[:, 1:-1], problem.grid(s1, s2)
         finite = np.isfinite(want)
         assert np.array_equal(np.isfinite(got), finite)
