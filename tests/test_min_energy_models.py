@@ -44,6 +44,18 @@ def _scale(*states: np.ndarray) -> float:
     return max(1.0, float(np.max(np.abs(np.concatenate(states)))))
 
 
+def _check_lands(plan: cf.Plan, start: np.ndarray, goal: np.ndarray, T: float) -> None:
+    """The plan's exact end state is the goal (rounding), the simulated one too (the
+    integrator's error grows with the plan's own amplitude), and its energy is the
+    coefficient energy (orthonormal basis)."""
+    scale = _scale(start, goal)
+    np.testing.assert_allclose(plan.final_state, goal, rtol=0, atol=EXACT_RTOL * scale)
+    sim = cf.simulate(plan, t_eval=np.array([0.0, T]))
+    amplitude = max(scale, float(np.max(np.abs(plan.boundary_states))))
+    np.testing.assert_allclose(sim.final_state, goal, rtol=0, atol=SIM_RTOL * amplitude)
+    assert plan.energy() == pytest.approx(plan.meta["energy"], rel=1e-8)
+
+
 def _segment_plan(model: cf.ChainedForm, z0, a, b, T: float, pieces: int) -> cf.Plan:
     local = piece_maps(a.size, pieces)
     h = T / pieces
@@ -187,13 +199,7 @@ def test_random_problems_land_on_every_declared_model(model):
         T = float(rng.uniform(3.0, 5.0))
         plan = cf.plan(start, goal, model=model, method="min_energy", total_duration=T)
         assert plan.model == model and plan.duration == pytest.approx(T, rel=1e-12)
-        scale = _scale(start, goal)
-        np.testing.assert_allclose(plan.final_state, goal, rtol=0, atol=EXACT_RTOL * scale)
-        sim = cf.simulate(plan, t_eval=np.array([0.0, T]))
-        amplitude = max(scale, float(np.max(np.abs(plan.boundary_states))))
-        np.testing.assert_allclose(sim.final_state, goal, rtol=0, atol=SIM_RTOL * amplitude)
-        # The coefficient energy is the plan's exact energy (orthonormal basis).
-        assert plan.energy() == pytest.approx(plan.meta["energy"], rel=1e-8)
+        _check_lands(plan, start, goal, T)
         a = np.array(plan.meta["legendre_u1"])
         b = np.array(plan.meta["legendre_u2"])
         assert T * (a @ a + b @ b) == pytest.approx(plan.meta["energy"], rel=1e-12)
@@ -269,9 +275,4 @@ def test_order3_length5_lands_from_the_last_resort_starts():
     assert feasible_points(chain, wide_starts(first, 48)).shape[0] == 0
     problem = Problem.build(start, goal, model=model, total_duration=T)
     plan = min_energy_solve(problem)
-    scale = _scale(start, goal)
-    np.testing.assert_allclose(plan.final_state, goal, rtol=0, atol=EXACT_RTOL * scale)
-    sim = cf.simulate(plan, t_eval=np.array([0.0, T]))
-    amplitude = max(scale, float(np.max(np.abs(plan.boundary_states))))
-    np.testing.assert_allclose(sim.final_state, goal, rtol=0, atol=SIM_RTOL * amplitude)
-    assert plan.energy() == pytest.approx(plan.meta["energy"], rel=1e-8)
+    _check_lands(plan, start, goal, T)
