@@ -181,20 +181,21 @@ def test_batch_with_refined_problems_equals_the_scalar_plans():
 
 
 def test_the_ladder_climbs_to_the_largest_basis(monkeypatch):
-    # With no gain threshold every step refines: 8 -> 10 -> 12, each from the padded optimum
-    # of the previous basis, ending at the optimum of the largest basis.
+    # With no gain threshold every step refines, from the padded optimum of the previous
+    # basis, up to the largest basis the default grows to on two-piece chains (10): the
+    # optimum of that basis.
     monkeypatch.setattr(basis_module, "BASIS_GAIN_RTOL", 0.0)
     z0 = np.array([[3.0, 0.5, 1.0, 0, 0, 0], [*HARD_START, 0, 0, 0], [0.5, -1.0, 2.0, 0.1, 0, 0]])
     zf = np.array([[0.0] * 6, [*HARD_GOAL, 0, 0, 0], [-1.0, 0.5, 0.0, 0, 0, 0]])
     batch = cf.plan(z0, zf, method="min_energy", total_duration=HARD_T)
     for i in range(3):
         plan = cf.plan(z0[i], zf[i], method="min_energy", total_duration=HARD_T)
-        fixed = cf.plan(z0[i], zf[i], method="min_energy", total_duration=HARD_T, n_coefficients=12)
-        assert plan.meta["n_coefficients"] == batch[i].meta["n_coefficients"] == 12
+        fixed = cf.plan(z0[i], zf[i], method="min_energy", total_duration=HARD_T, n_coefficients=10)
+        assert plan.meta["n_coefficients"] == batch[i].meta["n_coefficients"] == 10
         assert plan.meta["energy"] == pytest.approx(fixed.meta["energy"], rel=1e-9)
         assert batch[i].meta["energy"] == pytest.approx(plan.meta["energy"], rel=1e-12)
         assert plan.meta["lower_bound"] <= plan.meta["energy"] * (1.0 + 1e-12)
-    assert batch.u1.shape[2] == 12
+    assert batch.u1.shape[2] == 10
 
 
 def test_batch_of_trivial_problems_only():
@@ -249,9 +250,9 @@ def test_a_grown_basis_that_misses_the_goal_falls_back_to_the_default(monkeypatc
     assert plan.meta == fixed.meta
 
 
-#: A problem whose basis would grow to 12 functions, where the plan's power series round
-#: off the goal by more than the planners' tolerance (relative 1.4e-9 of its scale): the
-#: plan comes from the next smaller basis.
+#: A problem whose basis would grow to 12 functions without the limit of the two-piece
+#: chains, where the plan's power series round off the goal by more than the planners'
+#: tolerance (relative 1.4e-9 of its scale): the single plan and the batch use 10.
 ROUNDING_START = (-0.8221771680095267, -0.7030607588128235, -1.5070205878177108)
 ROUNDING_GOAL = (-1.029825877874179, 0.4184801988737066, 0.9239854119141855)
 ROUNDING_T = 3.183589971880227

@@ -94,17 +94,24 @@ BASIS_STEP = 2
 
 
 def refinements(
-    sol: Length3Solution, z0: FloatArray, zf: FloatArray, T: float, K: int, k: int
+    sol: Length3Solution,
+    z0: FloatArray,
+    zf: FloatArray,
+    T: float,
+    K: int,
+    k: int,
+    *,
+    largest: int = MAX_COEFFICIENTS,
 ) -> list[tuple[int, np.ndarray, Length3Solution]]:
     """The default basis adapted: ``(K', index, solution)`` for every larger basis some
     problems of ``sol`` moved to (nested: each ``index`` a subset of the previous one).
 
     Problems whose optimum one Newton step in the basis of ``BASIS_STEP`` more functions per
     input would lower by more than ``BASIS_GAIN_RTOL`` (relative) are solved there, from
-    their padded optimum, and so on up to :data:`MAX_COEFFICIENTS`.
+    their padded optimum, and so on up to ``largest`` functions per input.
     """
     out: list[tuple[int, np.ndarray, Length3Solution]] = []
-    while K + BASIS_STEP <= MAX_COEFFICIENTS:
+    while K + BASIS_STEP <= largest:
         K += BASIS_STEP
         if out:
             index = out[-1][1]
