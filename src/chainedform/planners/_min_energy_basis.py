@@ -22,6 +22,7 @@ from numpy.typing import ArrayLike
 from .._validation import FloatArray
 from ..model import ChainedForm
 from ._legendre import EndConditionMaps, end_condition_maps
+from ._min_energy_assembly import SHORT_CHAIN_PIECES, n_pieces
 from ._min_energy_bound import dual_bound
 from ._min_energy_length3 import SEARCH_ITERATIONS, SEARCH_RTOL, Length3Solution
 from ._min_energy_newton import CONVERGED, margins, newton_rows, polish_rows
@@ -30,10 +31,12 @@ from ._reduced import ReducedBatch, _constraint_parts, constraint_blocks, reduce
 __all__ = [
     "BASIS_GAIN_RTOL",
     "BASIS_STEP",
+    "GROWN_SHORT_LIMIT",
     "MAX_COEFFICIENTS",
     "basis_gain",
     "basis_size",
     "default_coefficients",
+    "grown_limit",
     "min_coefficients",
     "refine_basis",
     "refinements",
@@ -93,23 +96,30 @@ def basis_size(value: Any, model: ChainedForm) -> int:
 BASIS_STEP = 2
 
 
+#: Largest basis the default grows to on the chains planned on two pieces (length 3,
+#: orders 1 and 2): with 12 functions the pieces' power series round the end state to about
+#: 1e-9 of the problem's scale, the planners' tolerance, where the single plan and the
+#: batch (which sum them in another order) could disagree; 10 lands to ~3e-11.
+GROWN_SHORT_LIMIT = 10
+
+
+def grown_limit(model: ChainedForm) -> int:
+    """Largest basis the default basis of ``model`` grows to."""
+    return GROWN_SHORT_LIMIT if n_pieces(model) == SHORT_CHAIN_PIECES else MAX_COEFFICIENTS
+
+
 def refinements(
-    sol: Length3Solution,
-    z0: FloatArray,
-    zf: FloatArray,
-    T: float,
-    K: int,
-    k: int,
-    *,
-    largest: int = MAX_COEFFICIENTS,
+    sol: Length3Solution, z0: FloatArray, zf: FloatArray, T: float, K: int, model: ChainedForm
 ) -> list[tuple[int, np.ndarray, Length3Solution]]:
     """The default basis adapted: ``(K', index, solution)`` for every larger basis some
     problems of ``sol`` moved to (nested: each ``index`` a subset of the previous one).
 
     Problems whose optimum one Newton step in the basis of ``BASIS_STEP`` more functions per
     input would lower by more than ``BASIS_GAIN_RTOL`` (relative) are solved there, from
-    their padded optimum, and so on up to ``largest`` functions per input.
+    their padded optimum, and so on up to :func:`grown_limit` functions per input.
     """
+    k = model.order
+    largest = grown_limit(model)
     out: list[tuple[int, np.ndarray, Length3Solution]] = []
     while K + BASIS_STEP <= largest:
         K += BASIS_STEP

@@ -28,8 +28,8 @@ the length ``n``:
 Without ``n_coefficients`` the basis of chains of length 3 adapts: where one Newton step
 in a basis of two more functions per input, from the optimum padded with zeros (the same
 inputs), predicts a relative energy gain above ``BASIS_GAIN_RTOL`` (2e-4), Newton's method
-goes on in that basis from there, up to :data:`GROWN_SHORT_LIMIT` on the chains planned
-on two pieces and :data:`MAX_COEFFICIENTS` on the others; ``meta["n_coefficients"]``
+goes on in that basis from there, up to :func:`._min_energy_basis.grown_limit` (10 on the
+chains planned on two pieces, :data:`MAX_COEFFICIENTS` on the others); ``meta["n_coefficients"]``
 is the basis used, and the bound and certificate below are those of that basis.
 
 Every plan reports in ``meta`` the Lagrangian dual lower bound ``lower_bound`` on the
@@ -62,7 +62,6 @@ from ..problem import Problem
 from ._capabilities import Capabilities, ModelSet
 from ._legendre import end_condition_maps
 from ._min_energy_assembly import (
-    SHORT_CHAIN_PIECES,
     check_end,
     checked,
     empty_meta,
@@ -121,17 +120,6 @@ BATCH_MODELS = ModelSet.of((1, 2, 3, 4, 5), (3,))
 SCALE_RANGE = 1e3
 
 
-#: Largest basis the default grows to on the chains planned on two pieces (length 3,
-#: orders 1 and 2): with 12 functions the pieces' power series round the end state to about
-#: 1e-9 of the problem's scale, the planners' tolerance, where the single plan and the
-#: batch (which sum them in another order) could disagree; 10 lands to ~3e-11.
-GROWN_SHORT_LIMIT = 10
-
-
-def _grown_limit(model: ChainedForm) -> int:
-    return GROWN_SHORT_LIMIT if n_pieces(model) == SHORT_CHAIN_PIECES else MAX_COEFFICIENTS
-
-
 def _fail_message(model: ChainedForm, z0: FloatArray, zf: FloatArray, T: float, K: int) -> str:
     return (
         f"min_energy: Newton's method on the KKT system converged from no start on {model} "
@@ -169,11 +157,7 @@ def _solve(problem: Problem, K: int, adaptive: bool) -> Plan | PolynomialBatchPl
     sol = solve_length3(maps, z0[None], zf[None], T, bound=not adaptive)
     if not sol.ok[0]:
         raise SolverError(_fail_message(model, z0, zf, T, K))
-    grown = (
-        refinements(sol, z0[None], zf[None], T, K, k, largest=_grown_limit(model))
-        if adaptive
-        else []
-    )
+    grown = refinements(sol, z0[None], zf[None], T, K, model) if adaptive else []
     # The largest basis first. Its power series are larger, so where its plan rounds off the
     # goal (its own check, or the planner contract's GOAL_RTOL of the problem's scale) the
     # next smaller basis is planned instead, down to the default one.
@@ -242,9 +226,7 @@ def _solve_batch(problem: Problem, K: int, T: float, adaptive: bool) -> Polynomi
             f"{', ...' if bad.size > 10 else ''}); plan them with another n_coefficients or "
             f"total_duration"
         )
-    grown = (
-        refinements(sol, z0[run], zf[run], T, K, k, largest=_grown_limit(model)) if adaptive else []
-    )
+    grown = refinements(sol, z0[run], zf[run], T, K, model) if adaptive else []
     # active[r][i]: problem grown[r][1][i] uses rung r (or a larger one); a grown problem
     # whose plan rounds off the goal is demoted a rung and the batch assembled again, as
     # the scalar planner does (the larger bases have the larger power series).
