@@ -109,10 +109,18 @@ def grown_limit(model: ChainedForm) -> int:
 
 
 def refinements(
-    sol: Length3Solution, z0: FloatArray, zf: FloatArray, T: float, K: int, model: ChainedForm
+    sol: Length3Solution,
+    z0: FloatArray,
+    zf: FloatArray,
+    T: float,
+    K: int,
+    model: ChainedForm,
+    *,
+    split: bool = False,
 ) -> list[tuple[int, np.ndarray, Length3Solution]]:
     """The default basis adapted: ``(K', index, solution)`` for every larger basis some
-    problems of ``sol`` moved to (nested: each ``index`` a subset of the previous one).
+    problems of ``sol`` moved to (nested: each ``index`` a subset of the previous one;
+    ``split``: their bounds tightened, see :func:`refine_basis`).
 
     Problems whose optimum one Newton step in the basis of ``BASIS_STEP`` more functions per
     input would lower by more than ``BASIS_GAIN_RTOL`` (relative) are solved there, from
@@ -125,10 +133,11 @@ def refinements(
         K += BASIS_STEP
         if out:
             index = out[-1][1]
-            moved, new = refine_basis(sol, z0[index], zf[index], T, end_condition_maps(K, k))
+            maps = end_condition_maps(K, k)
+            moved, new = refine_basis(sol, z0[index], zf[index], T, maps, split=split)
             moved = index[moved]
         else:
-            moved, new = refine_basis(sol, z0, zf, T, end_condition_maps(K, k))
+            moved, new = refine_basis(sol, z0, zf, T, end_condition_maps(K, k), split=split)
         if new is None:
             break
         sol = new
@@ -223,6 +232,8 @@ def refine_basis(
     zf: ArrayLike,
     duration: float,
     big_maps: EndConditionMaps,
+    *,
+    split: bool = False,
 ) -> tuple[np.ndarray, Length3Solution | None]:
     """The problems of ``sol`` whose optimum the larger basis ``big_maps``
     lowers by more than :data:`BASIS_GAIN_RTOL` (:func:`basis_gain`), solved there.
@@ -241,6 +252,8 @@ def refine_basis(
         ``T`` in s.
     big_maps : EndConditionMaps
         Maps of the larger basis (the same order).
+    split : bool
+        Tighten the dual bounds by splitting (:func:`._min_energy_bound.dual_bound`).
 
     Returns
     -------
@@ -277,7 +290,7 @@ def refine_basis(
     y, lam, residual, objective = y[keep], lam[keep], residual[keep], objective[keep]
     margin = margins(Q, lam)
     good = np.ones(keep.size, dtype=bool)
-    lower = np.minimum(dual_bound(big_maps, sub, y, lam, margin, good), objective)
+    lower = np.minimum(dual_bound(big_maps, sub, y, lam, margin, good, split=split), objective)
     return idx, Length3Solution(
         sub, good, y, lam, objective, residual, margin, lower, sol.stage[idx],
         sol.n_starts[idx] + 1, sol.n_converged[idx] + 1,

@@ -33,6 +33,7 @@ from .._validation import FloatArray
 from ._kkt_starts import _directions
 from ._legendre import EndConditionMaps
 from ._min_energy_newton import CERTIFICATE_TOL
+from ._min_energy_split import split_bound
 from ._reduced import ReducedBatch, constraint_blocks
 
 __all__ = ["GAP_TOL", "dual_bound", "relative_gap"]
@@ -172,12 +173,15 @@ def dual_bound(
     lam: FloatArray,
     margin: FloatArray,
     ok: np.ndarray,
+    *,
+    split: bool = False,
 ) -> FloatArray:
     """Lower bound on ``|y|**2 + offset`` over the feasible set, per problem: (N,).
 
     Where the chosen KKT point ``(y, lam)`` has ``H(lam) >= -CERTIFICATE_TOL``:
     ``L(y, lam) - 4 max(0, -margin) |y|**2`` (the attained dual bound, less the
-    certificate's allowance); elsewhere the ray maximum of the module docstring.
+    certificate's allowance); elsewhere the ray maximum of the module docstring, and with
+    ``split`` the larger of it and :func:`._min_energy_split.split_bound` where ``ok``.
     """
     N = len(reduced)
     out = np.empty(N)
@@ -194,6 +198,13 @@ def dual_bound(
     for lo in range(0, rest.size, _CHUNK):
         j = rest[lo : lo + _CHUNK]
         out[j] = _ray_bound(maps, reduced.f[j], reduced.kappa[j], reduced.offset[j])
+    if split:
+        j = rest[ok[rest]]
+        if j.size:
+            tight = split_bound(
+                reduced.Q, reduced.f[j], reduced.kappa[j], reduced.offset[j], y[j], lam[j]
+            )
+            out[j] = np.maximum(out[j], tight)
     return out
 
 

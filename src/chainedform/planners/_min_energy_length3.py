@@ -203,10 +203,12 @@ def solve_length3(
     duration: ArrayLike,
     *,
     bound: bool = True,
+    split: bool = False,
 ) -> Length3Solution:
     """The staged search (module docstring) for states ``z0``, ``zf`` of shape (N, 3 k).
 
-    Without ``bound`` the lower bounds are left NaN (:func:`with_bound` adds them)."""
+    Without ``bound`` the lower bounds are left NaN (:func:`with_bound` adds them);
+    ``split`` tightens them (:func:`with_bound`)."""
     reduced = reduce_batch(maps, z0, zf, duration)
     Q, f, kappa = reduced.Q, reduced.f, reduced.kappa
     N, n, k = len(reduced), reduced.n_free, maps.order
@@ -250,7 +252,7 @@ def solve_length3(
             reduced, done, y, lam, objective, residual, margin, np.full(N, np.nan), stage,
             n_starts, n_converged,
         )  # fmt: skip
-        return with_bound(maps, sol) if bound else sol
+        return with_bound(maps, sol, split=split) if bound else sol
     # Stage 2: new starts, plus the unfinished rows of stage 1 with their budget left.
     carry = (one.status == EXHAUSTED) & ~done[pid1]
     pid2, lam2, y2 = _main_rows(maps, reduced, left)
@@ -318,25 +320,31 @@ def solve_length3(
         reduced, ok, y, lam, objective, residual, margin, np.full(N, np.nan), stage, n_starts,
         n_converged,
     )  # fmt: skip
-    return with_bound(maps, sol) if bound else sol
+    return with_bound(maps, sol, split=split) if bound else sol
 
 
 def with_bound(
-    maps: EndConditionMaps, sol: Length3Solution, rows: np.ndarray | None = None
+    maps: EndConditionMaps,
+    sol: Length3Solution,
+    rows: np.ndarray | None = None,
+    *,
+    split: bool = False,
 ) -> Length3Solution:
     """``sol`` with the dual lower bounds of problems ``rows`` (default all) filled in
-    (:func:`._min_energy_bound.dual_bound`, at most the objective: a bound above the plan's
-    own energy is rounding)."""
+    (:func:`._min_energy_bound.dual_bound`, tightened by splitting with ``split``; at most
+    the objective: a bound above the plan's own energy is rounding)."""
     if rows is None:
         red, y, lam, margin, ok = sol.reduced, sol.y, sol.lam, sol.margin, sol.ok
-        lower = np.minimum(dual_bound(maps, red, y, lam, margin, ok), sol.objective)
+        lower = np.minimum(dual_bound(maps, red, y, lam, margin, ok, split=split), sol.objective)
         return replace(sol, lower_bound=lower)
     r = sol.reduced
     red = ReducedBatch(r.Q, r.f[rows], r.kappa[rows], r.offset[rows], r.a_fixed[rows],
                        r.b_fixed[rows])  # fmt: skip
     out = sol.lower_bound.copy()
     out[rows] = np.minimum(
-        dual_bound(maps, red, sol.y[rows], sol.lam[rows], sol.margin[rows], sol.ok[rows]),
+        dual_bound(
+            maps, red, sol.y[rows], sol.lam[rows], sol.margin[rows], sol.ok[rows], split=split
+        ),
         sol.objective[rows],
     )
     return replace(sol, lower_bound=out)

@@ -99,6 +99,10 @@ __all__ = [
 #: Duration ``T`` (s) when the caller gives none: the duration of the paper's example.
 DEFAULT_DURATION = 4.0
 
+#: How the lower bound is computed (``bound_method``): the Lagrangian dual, or the dual
+#: tightened by splitting the range of one direction (chains of length 3).
+BOUND_METHODS = ("dual", "split")
+
 #: The models ``min_energy`` plans for: every order up to 6 with length 3 (the certified
 #: quadratic program), and the longer chains on which the local search of
 #: :mod:`._min_energy_long` reached the goal on every one of 20 random problems (positions in
@@ -128,36 +132,62 @@ def _fail_message(model: ChainedForm, z0: FloatArray, zf: FloatArray, T: float, 
     )
 
 
-def solve(problem: Problem, *, n_coefficients: Any = None) -> Plan | PolynomialBatchPlan:
+def solve(
+    problem: Problem, *, n_coefficients: Any = None, bound_method: Any = "dual"
+) -> Plan | PolynomialBatchPlan:
     """Plan ``problem`` (validated by :func:`chainedform.plan`); see :func:`min_energy`."""
     K = basis_size(n_coefficients, problem.model)
-    return _solve(problem, K, n_coefficients is None)
+    split = _split_requested(bound_method, problem.model)
+    return _solve(problem, K, n_coefficients is None, split)
 
 
-def _solve(problem: Problem, K: int, adaptive: bool) -> Plan | PolynomialBatchPlan:
+def _split_requested(bound_method: Any, model: ChainedForm) -> bool:
+    """Whether ``bound_method`` asks for the split bound (validated against ``model``)."""
+    if not isinstance(bound_method, str) or bound_method not in BOUND_METHODS:
+        raise ValueError(
+            f"bound_method must be one of {', '.join(map(repr, BOUND_METHODS))}, got "
+            f"{bound_method!r}"
+        )
+    if bound_method == "split" and model.length != 3:
+        raise ValueError(
+            f"bound_method='split' tightens the bound of chains of length 3; {model} is "
+            "bounded through the relaxation to its first three coordinates, which splitting "
+            "cannot lift above that relaxation's optimum: use bound_method='dual'"
+        )
+    return bound_method == "split"
+
+
+def _solve(
+    problem: Problem, K: int, adaptive: bool, split: bool = False
+) -> Plan | PolynomialBatchPlan:
     """:func:`solve` in the basis of ``K`` functions per input, grown on chains of length 3
-    where it costs energy if ``adaptive`` (the default basis)."""
+    where it costs energy if ``adaptive`` (the default basis); ``split``: the split bound."""
     model = problem.model
     T = DEFAULT_DURATION if problem.total_duration is None else problem.total_duration
     if problem.is_batch:
-        return _solve_batch(problem, K, T, adaptive)
+        return _solve_batch(problem, K, T, adaptive, split)
     z0, zf = problem.start, problem.goal
     if problem.is_trivial:
-        return Plan._trusted(np.array(z0, dtype=np.float64), (), empty_meta(zf, T, K), model)
+        meta0 = empty_meta(zf, T, K)
+        if split:
+            meta0["bound_method"] = "split"
+        return Plan._trusted(np.array(z0, dtype=np.float64), (), meta0, model)
     rho = problem.scale
     if not 1.0 / SCALE_RANGE <= rho <= SCALE_RANGE:
-        return _rescaled(problem, rho, K, adaptive)
+        return _rescaled(problem, rho, K, adaptive, split)
     k = model.order
     maps = end_condition_maps(K, k)
     meta: dict[str, Any] = {"method": "min_energy", "goal": zf.tolist(), "total_duration": T,
                             "n_coefficients": K}  # fmt: skip
+    if split:
+        meta["bound_method"] = "split"
     if model.length != 3:
         a, b = solve_long_chain(maps, model, z0, zf, T, K, meta)
         return checked(row_plan_of(problem, a, b, K, T, meta))
-    sol = solve_length3(maps, z0[None], zf[None], T, bound=not adaptive)
+    sol = solve_length3(maps, z0[None], zf[None], T, bound=not adaptive, split=split)
     if not sol.ok[0]:
         raise SolverError(_fail_message(model, z0, zf, T, K))
-    grown = refinements(sol, z0[None], zf[None], T, K, model) if adaptive else []
+    grown = refinements(sol, z0[None], zf[None], T, K, model, split=split) if adaptive else []
     # The largest basis first. Its power series are larger, so where its plan rounds off the
     # goal (its own check, or the planner contract's GOAL_RTOL of the problem's scale) the
     # next smaller basis is planned instead, down to the default one.
@@ -167,12 +197,12 @@ def _solve(problem: Problem, K: int, adaptive: bool) -> Plan | PolynomialBatchPl
         if excess <= 0.0 and lands(plan, problem):
             return plan
     if adaptive:
-        sol = with_bound(maps, sol)
+        sol = with_bound(maps, sol, split=split)
     a, b = length3_coefficients(sol, T, k, meta, K)
     return checked(row_plan_of(problem, a, b, K, T, meta))
 
 
-def _rescaled(problem: Problem, rho: float, K: int, adaptive: bool) -> Plan:
+def _rescaled(problem: Problem, rho: float, K: int, adaptive: bool, split: bool) -> Plan:
     """Plan a problem far from unit size through the chain's dilation.
 
     ``xi1, xi2 -> xi1 / rho, xi2 / rho`` and ``xi_j -> xi_j / rho**(j - 1)`` (every
@@ -188,7 +218,7 @@ def _rescaled(problem: Problem, rho: float, K: int, adaptive: bool) -> Plan:
         model=problem.model,
         total_duration=problem.total_duration,
     )
-    unit = _solve(scaled, K, adaptive)
+    unit = _solve(scaled, K, adaptive, split)
     assert isinstance(unit, Plan)
     segments = tuple(
         PolynomialSegment(seg.start, seg.duration, seg.u1 * rho, seg.u2 * rho)  # type: ignore[attr-defined]
@@ -206,7 +236,9 @@ def _rescaled(problem: Problem, rho: float, K: int, adaptive: bool) -> Plan:
     return Plan._trusted(np.array(problem.start, dtype=np.float64), segments, meta, problem.model)
 
 
-def _solve_batch(problem: Problem, K: int, T: float, adaptive: bool) -> PolynomialBatchPlan:
+def _solve_batch(
+    problem: Problem, K: int, T: float, adaptive: bool, split: bool
+) -> PolynomialBatchPlan:
     """``N`` problems of a chain of length 3 at once; ``batch[i]`` equals the scalar plan
     (where the default basis grew for some problems, the others' inputs carry zero
     coefficients up to the batch's largest basis)."""
@@ -217,7 +249,7 @@ def _solve_batch(problem: Problem, K: int, T: float, adaptive: bool) -> Polynomi
     empty = np.all(z0 == zf, axis=1)
     maps = end_condition_maps(K, k)
     run = np.flatnonzero(~empty)
-    sol = solve_length3(maps, z0[run], zf[run], T, bound=not adaptive)
+    sol = solve_length3(maps, z0[run], zf[run], T, bound=not adaptive, split=split)
     if not sol.ok.all():
         bad = run[~sol.ok]
         raise SolverError(
@@ -226,7 +258,7 @@ def _solve_batch(problem: Problem, K: int, T: float, adaptive: bool) -> Polynomi
             f"{', ...' if bad.size > 10 else ''}); plan them with another n_coefficients or "
             f"total_duration"
         )
-    grown = refinements(sol, z0[run], zf[run], T, K, model) if adaptive else []
+    grown = refinements(sol, z0[run], zf[run], T, K, model, split=split) if adaptive else []
     # active[r][i]: problem grown[r][1][i] uses rung r (or a larger one); a grown problem
     # whose plan rounds off the goal is demoted a rung and the batch assembled again, as
     # the scalar planner does (the larger bases have the larger power series).
@@ -239,9 +271,9 @@ def _solve_batch(problem: Problem, K: int, T: float, adaptive: bool) -> Polynomi
         if adaptive and not np.all(bounded[top < 0]):
             # the bounds of the problems on the default basis (the others have theirs)
             rows = np.flatnonzero((top < 0) & ~bounded)
-            sol = with_bound(maps, sol, rows)
+            sol = with_bound(maps, sol, rows, split=split)
             bounded[rows] = True
-        batch, a, b = _assembled(problem, sol, grown, active, run, K, T)
+        batch, a, b = _assembled(problem, sol, grown, active, run, K, T, split)
         excess = check_end(batch.final_state, zf, z0, a, b)
         lands = excess <= 0.0
         if grown:
@@ -270,6 +302,7 @@ def _assembled(
     run: np.ndarray,
     K: int,
     T: float,
+    split: bool,
 ) -> tuple[PolynomialBatchPlan, FloatArray, FloatArray]:
     """The batch plan of problems ``run`` (the others empty) in their bases: the default
     one, or rung ``r`` of ``grown`` where ``active[r]`` says so; with its coefficients
@@ -281,7 +314,9 @@ def _assembled(
     empty = np.all(z0 == zf, axis=1)
     cols_run = length3_columns(sol, T, k)
     a_run, b_run = sol.reduced.coefficients(sol.y)
-    meta = {"method": "min_energy", "total_duration": T, "n_coefficients": K}
+    meta: dict[str, Any] = {"method": "min_energy", "total_duration": T, "n_coefficients": K}
+    if split:
+        meta["bound_method"] = "split"
     K_top = max([K] + [K_g for (K_g, _, _), on in zip(grown, active, strict=True) if on.any()])
     a_run = np.pad(a_run, ((0, 0), (0, K_top - K)))
     b_run = np.pad(b_run, ((0, 0), (0, K_top - K)))
@@ -316,6 +351,8 @@ def _assembled(
     u1, u2 = piece_coefficients(a, b, T, K_top, P, k)
     blank = empty_meta(zf[0], T, K)
     del blank["goal"]
+    if split:
+        blank["bound_method"] = "split"
     batch = PolynomialBatchPlan(
         z0, T, u1, u2, model=model, meta=meta, problem_meta=cols, empty=empty,
         empty_meta=blank,
@@ -392,7 +429,7 @@ def min_energy(
 register_planner(
     "min_energy",
     solve,
-    options={"n_coefficients"},
+    options={"n_coefficients", "bound_method"},
     capabilities=Capabilities(
         models=SUPPORTED_MODELS,
         moving_start=SUPPORTED_MODELS,
