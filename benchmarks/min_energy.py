@@ -20,9 +20,10 @@ end error on ``--model-problems`` seeded problems per model (positions uniform i
 The comparison campaign's problems (``chainedform.compare.make_problems``: the paper's
 example and random problems, T = 4 s, a quarter with moving starts) come first, then the
 random problems above. Every plan reports its dual lower bound and relative gap; the table
-gives the certified share (gap < 1e-9) and the gap quantiles. IPOPT's planning time (cold
-start) is measured in the same run, problem by problem. A last row plans ``--batch``
-campaign problems in one vectorised call (problems per second).
+gives the certified share (gap < 1e-9) and the gap quantiles, with the default dual bound and
+with ``bound_method="split"`` (planned again for the problems with a dual gap). IPOPT's
+planning time (cold start) is measured in the same run, problem by problem. A last row plans
+``--batch`` campaign problems in one vectorised call (problems per second).
 
 Run: ``python benchmarks/min_energy.py [--problems 1000] [--ipopt-problems 1000]
 [--campaign 200] [--batch 10000] [--model-problems 30] [--seed 0] [--out FILE]``
@@ -108,6 +109,27 @@ def batch_rate(n: int, seed: int) -> tuple[float, float]:
         for i in range(min(20, len(probs)))
     )
     return len(probs) / dt, diff
+
+
+def split_bounds(
+    problems: list[tuple[np.ndarray, np.ndarray, float]], plans: list[cf.Plan | None]
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """Gaps with ``bound_method="split"`` (every solved problem; those certified by the dual
+    keep their gap), its planning times (ms) on the problems with a dual gap, and the largest
+    relative energy difference to the default plans."""
+    gaps, times, diff = [], [], 0.0
+    for (z0, zf, T), p in zip(problems, plans, strict=True):
+        if p is None:
+            continue
+        if p.meta["gap"] < 1e-9:
+            gaps.append(p.meta["gap"])
+            continue
+        t0 = time.perf_counter()
+        q = cf.plan(z0, zf, method="min_energy", total_duration=T, bound_method="split")
+        times.append(1e3 * (time.perf_counter() - t0))
+        gaps.append(q.meta["gap"])
+        diff = max(diff, abs(q.meta["energy"] / p.meta["energy"] - 1.0))
+    return np.array(gaps), np.array(times), diff
 
 
 def model_rows(n_problems: int, seed: int) -> list[str]:
@@ -225,6 +247,7 @@ def main() -> None:
     within = float(np.mean(r <= 1.01)) if r.size else float("nan")
     within_tight = float(np.mean(r <= 1.001)) if r.size else float("nan")
     gaps = np.array([p.meta["gap"] for p in plans if p is not None])
+    split_gaps, split_ms, split_diff = split_bounds(problems, plans)
     ipopt_ms = np.array(ipopt_times) * 1e3
     rate, batch_diff = batch_rate(args.batch, args.seed)
     lines = [
@@ -277,6 +300,16 @@ def main() -> None:
         "| gap quantiles 50 / 75 / 90 / 99 / max % | "
         + " / ".join(f"{100 * q:.2f}" for q in np.quantile(gaps, [0.5, 0.75, 0.9, 0.99, 1.0]))
         + " | |",
+        f"| certified with bound_method='split' (gap < 1e-9) | "
+        f"{100 * float(np.mean(split_gaps < 1e-9)):.1f} % | |",
+        "| gap quantiles with bound_method='split' 50 / 75 / 90 / 99 / max % | "
+        + " / ".join(f"{100 * q:.4f}" for q in np.quantile(split_gaps, [0.5, 0.75, 0.9, 0.99, 1]))
+        + " | |",
+        f"| planning time with bound_method='split', the {split_ms.size} problems with a dual "
+        f"gap, median / p95 | {np.median(split_ms):.1f} ms / {np.percentile(split_ms, 95):.1f} ms "
+        f"(the same plans: energies equal to {split_diff:.1e}) | |"
+        if split_ms.size
+        else "| bound_method='split' | no problem with a dual gap | |",
         f"| batch of {args.batch} campaign problems (one call) | {rate:.0f} problems/s "
         f"(energies equal to the scalar plans to {batch_diff:.1e}) | >= 2000 /s |",
         f"| failures (SolverError) | {len(failures)} | 0 |",

@@ -35,7 +35,8 @@ is the basis used, and the bound and certificate below are those of that basis.
 Every plan reports in ``meta`` the Lagrangian dual lower bound ``lower_bound`` on the
 energy over the polynomial class (:mod:`._min_energy_bound`; for longer chains the bound
 of their first three coordinates, a relaxation), the relative ``gap`` to it and
-``certified`` (``gap < 1e-9``). Chains of length 3 are planned in batches: ``(N, 3 k)``
+``certified`` (``gap < 1e-9``); ``bound_method="split"`` tightens the bound of chains of
+length 3 by splitting (:mod:`._min_energy_split`). Chains of length 3 are planned in batches: ``(N, 3 k)``
 arrays give a :class:`~chainedform.PolynomialBatchPlan` whose ``batch[i]`` equals the
 scalar plan.
 
@@ -385,6 +386,12 @@ def min_energy(
         paper's chain), grown by two at a time on chains of length 3 while that lowers the
         energy by more than 2e-4 relative (``meta["n_coefficients"]`` is the basis used).
         Larger ``K`` can only lower the optimal energy.
+    bound_method : {"dual", "split"}, default "dual"
+        How ``meta["lower_bound"]`` is computed: the Lagrangian dual bound, or (chains of
+        length 3) the dual tightened by splitting the range of the Lagrangian's direction of
+        negative curvature into pieces (:mod:`._min_energy_split`; about 20 ms more per
+        problem with a duality gap, and most such problems are then certified). The plan is
+        the same.
 
     Returns
     -------
