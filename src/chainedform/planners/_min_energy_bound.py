@@ -85,6 +85,43 @@ def _svd(
     return U, S, np.swapaxes(Vt, -1, -2)
 
 
+def _ray_weights(S: FloatArray, eps1: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """``rho`` (..., T) and the weights ``A1``, ``A2`` (..., m, T) of ``d(rho e)`` at
+    ``rho S_1 = 1 - eps1``, for singular values ``S`` (..., m) and ``eps1`` (..., T):
+
+        d(rho e) = offset + rho kappa . e - rho**2 sum_j ((p_j - q_j)**2 A1_j + p_j q_j A2_j)
+
+    with ``A1_j = 1 / ((1 - s_j)(1 + s_j))``, ``A2_j = 2 / (1 + s_j)``, ``s_j = rho S_j``
+    (``1 - s_1`` is ``eps1`` itself, which rounding would lose)."""
+    rho = (1.0 - eps1) / np.maximum(S[..., :1], 1e-300)  # (..., T)
+    s = S[..., :, None] * rho[..., None, :]  # (..., m, T)
+    one_minus = 1.0 - s
+    one_minus[..., 0, :] = eps1
+    plus = 1.0 + s
+    return rho, 1.0 / (one_minus * plus), 2.0 / plus
+
+
+def _ray_combine(
+    pa: FloatArray,
+    qb: FloatArray,
+    ke: FloatArray,
+    offset: FloatArray,
+    rho: FloatArray,
+    A1: FloatArray,
+    A2: FloatArray,
+    shared: bool,
+) -> FloatArray:
+    """``d(rho e)`` (P, D, T) from ``p = V^T f_a(e)``, ``q = U^T f_b(e)`` (P, D, m),
+    ``kappa . e`` (P, D) and :func:`_ray_weights` for every problem (``(P, D, ...)``) or, if
+    ``shared``, for all of them (``(D, ...)``)."""
+    diff2, prod = np.square(pa - qb), pa * qb
+    if shared:  # one product per direction: (D, P, m) @ (D, m, T)
+        quad = (diff2.transpose(1, 0, 2) @ A1 + prod.transpose(1, 0, 2) @ A2).transpose(1, 0, 2)
+    else:
+        quad = (diff2[:, :, None, :] @ A1)[:, :, 0] + (prod[:, :, None, :] @ A2)[:, :, 0]
+    return np.asarray(offset[:, None, None] + rho * ke[:, :, None] - np.square(rho) * quad)
+
+
 def _ray_values(
     f: FloatArray,
     kappa: FloatArray,
@@ -95,23 +132,47 @@ def _ray_values(
     V: FloatArray,
     eps1: FloatArray,
 ) -> FloatArray:
-    """``d(rho e)`` at ``rho S_1 = 1 - eps1``.
+    """``d(rho e)`` at ``rho S_1 = 1 - eps1`` on directions of each problem.
 
     ``f`` (P, k, n), ``kappa`` (P, k), ``offset`` (P,); directions ``e`` (P, D, k) with their
     SVD ``U``, ``V`` (P, D, m, m), ``S`` (P, D, m); ``eps1`` (P, D, T). Returns (P, D, T).
     """
     m = U.shape[-1]
     fe = np.einsum("pdk,pkn->pdn", e, f)
-    pa = np.einsum("pdm,pdmj->pdj", fe[..., :m], V)
-    qb = np.einsum("pdm,pdmj->pdj", fe[..., m:], U)
-    rho = (1.0 - eps1) / np.maximum(S[..., :1], 1e-300)  # (P, D, T)
-    s = rho[..., None] * S[:, :, None, :]  # (P, D, T, m)
-    one_minus = 1.0 - s
-    one_minus[..., 0] = eps1
-    num = (pa - qb)[:, :, None, :] ** 2 + 2.0 * one_minus * (pa * qb)[:, :, None, :]
-    quad = np.sum(num / (one_minus * (1.0 + s)), axis=-1)
+    pa = (fe[:, :, None, :m] @ V)[:, :, 0]
+    qb = (fe[:, :, None, m:] @ U)[:, :, 0]
     ke = np.einsum("pdk,pk->pd", e, kappa)
-    return np.asarray(offset[:, None, None] + rho * ke[:, :, None] - rho**2 * quad)
+    return _ray_combine(pa, qb, ke, offset, *_ray_weights(S, eps1), shared=False)
+
+
+@lru_cache(maxsize=32)
+def _coarse_grid(maps: EndConditionMaps) -> tuple[FloatArray, ...]:
+    """The coarse grid's factors shared by every problem: the maps ``f_a -> p`` and
+    ``f_b -> q`` (k m, D m), and :func:`_ray_weights` on :func:`_eps_grid`."""
+    dirs, U, S, V = _ray_grid(maps)
+    D, k = dirs.shape
+    m = U.shape[-1]
+    # p[d, j] = sum_i e[d, i] (f_a[i] @ V[d])[j]: one product for every problem and direction
+    to_p = np.einsum("di,dmj->imdj", dirs, V).reshape(k * m, D * m)
+    to_q = np.einsum("di,dmj->imdj", dirs, U).reshape(k * m, D * m)
+    eps = np.broadcast_to(_eps_grid(), (D, _eps_grid().size))
+    out = (dirs, to_p, to_q, *_ray_weights(S, np.ascontiguousarray(eps)))
+    for arr in out:
+        arr.setflags(write=False)
+    return out
+
+
+def _coarse_values(
+    maps: EndConditionMaps, f: FloatArray, kappa: FloatArray, offset: FloatArray
+) -> FloatArray:
+    """``d(rho e)`` on the coarse grid (every direction of :func:`_ray_grid`, every
+    ``eps1`` of :func:`_eps_grid`) for P problems: (P, D, T)."""
+    dirs, to_p, to_q, rho, A1, A2 = _coarse_grid(maps)
+    P, k, n = f.shape
+    m, D = n // 2, dirs.shape[0]
+    pa = (f[:, :, :m].reshape(P, k * m) @ to_p).reshape(P, D, m)
+    qb = (f[:, :, m:].reshape(P, k * m) @ to_q).reshape(P, D, m)
+    return _ray_combine(pa, qb, kappa @ dirs.T, offset, rho, A1, A2, shared=True)
 
 
 def _eps_grid() -> FloatArray:
@@ -123,18 +184,15 @@ def _ray_bound(
 ) -> FloatArray:
     """The refined grid maximum of the module docstring for P problems: (P,)."""
     P = kappa.shape[0]
-    dirs, U, S, V = _ray_grid(maps)
-    D = dirs.shape[0]
-    eps = np.broadcast_to(_eps_grid(), (P, D, _eps_grid().size))
-    e = np.broadcast_to(dirs, (P, D, maps.order))
+    dirs = _ray_grid(maps)[0]
+    eps = _eps_grid()
     with np.errstate(all="ignore"):
-        Ub, Sb, Vb = (np.broadcast_to(a, (P, *a.shape)) for a in (U, S, V))
-        vals = _ray_values(f, kappa, offset, e, Ub, Sb, Vb, eps)
+        vals = _coarse_values(maps, f, kappa, offset)
         vals = np.where(np.isfinite(vals), vals, -np.inf)
         flat = vals.reshape(P, -1).argmax(axis=1)
         best = vals.reshape(P, -1)[np.arange(P), flat]
-        di, ti = np.divmod(flat, eps.shape[2])
-        log_eps = -np.log10(eps[np.arange(P), di, ti])
+        di, ti = np.divmod(flat, eps.size)
+        log_eps = -np.log10(eps[ti])
         width_e = 1.0
         if maps.order == 2:
             fine = _fine_grid(maps)

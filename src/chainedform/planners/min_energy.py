@@ -36,9 +36,9 @@ Every plan reports in ``meta`` the Lagrangian dual lower bound ``lower_bound`` o
 energy over the polynomial class (:mod:`._min_energy_bound`; for longer chains the bound
 of their first three coordinates, a relaxation), the relative ``gap`` to it and
 ``certified`` (``gap < 1e-9``); ``bound_method="split"`` tightens the bound of chains of
-length 3 by splitting (:mod:`._min_energy_split`). Chains of length 3 are planned in batches: ``(N, 3 k)``
-arrays give a :class:`~chainedform.PolynomialBatchPlan` whose ``batch[i]`` equals the
-scalar plan.
+length 3 by splitting (:mod:`._min_energy_split`). Chains of length 3 are planned in
+batches: ``(N, 3 k)`` arrays give a :class:`~chainedform.PolynomialBatchPlan` whose
+``batch[i]`` equals the scalar plan.
 
 Derivation: ``docs/min_energy.md``. The result is the same polynomial on 2 (length 3,
 orders 1 and 2) or 8 equal :class:`~chainedform.PolynomialSegment` pieces, whose local power
