@@ -47,6 +47,7 @@ import chainedform as cf
 from chainedform.errors import SolverError
 
 PAPER_IPOPT = 3.869  # the published IPOPT optimum (N = 400, zero guess)
+QUANTILES = [0.5, 0.75, 0.9, 0.99, 1.0]
 
 DOCS = Path(__file__).resolve().parents[1] / "docs" / "min_energy.md"
 BEGIN, END = "<!-- benchmark table: begin -->", "<!-- benchmark table: end -->"
@@ -302,9 +303,12 @@ def main() -> None:
         + " | |",
         f"| certified with bound_method='split' (gap < 1e-9) | "
         f"{100 * float(np.mean(split_gaps < 1e-9)):.1f} % | |",
-        "| gap quantiles with bound_method='split' 50 / 75 / 90 / 99 / max % | "
-        + " / ".join(f"{100 * q:.4f}" for q in np.quantile(split_gaps, [0.5, 0.75, 0.9, 0.99, 1]))
-        + " | |",
+        "| relative gap with bound_method='split', the problems with a dual gap, "
+        "50 / 75 / 90 / 99 / max | "
+        + " / ".join(f"{q:.1e}" for q in np.quantile(split_gaps[split_gaps >= 1e-9], QUANTILES))
+        + " | |"
+        if np.any(split_gaps >= 1e-9)
+        else "| relative gap with bound_method='split' | every problem certified | |",
         f"| planning time with bound_method='split', the {split_ms.size} problems with a dual "
         f"gap, median / p95 | {np.median(split_ms):.1f} ms / {np.percentile(split_ms, 95):.1f} ms "
         f"(the same plans: energies equal to {split_diff:.1e}) | |"

@@ -4,8 +4,9 @@ Splitting the range of ``t = e . y`` (``e`` the eigenvector of the least eigenva
 Lagrangian's Hessian at the plan's multipliers) into pieces adds the cut
 ``(t - l)(t - u) <= 0`` and the ball ``|y| <= |y*|`` to the Lagrangian of each piece. The
 tests check the mathematics: every piece bound lies below every feasible point of its piece,
-the bound lies between the dual bound and the plan's energy, and it closes the paper's
-duality gap.
+the refined pieces tile the whole range, the bound stays below the optimum even when the
+plan given is a worse point, it lies between the dual bound and the plan's energy, and it
+narrows the paper's duality gap from 6.8 % to about 2e-6.
 """
 
 from __future__ import annotations
@@ -18,7 +19,13 @@ import chainedform as cf
 from chainedform.compare import make_problems
 from chainedform.planners._legendre import end_condition_maps
 from chainedform.planners._min_energy_length3 import solve_length3
-from chainedform.planners._min_energy_split import _piece_bounds, split_bound
+from chainedform.planners._min_energy_split import (
+    FIRST_PASS,
+    SECOND_PASS,
+    _cell_bounds,
+    _pass,
+    split_bound,
+)
 from chainedform.planners.min_energy import GAP_TOL
 
 PAPER = ([3.0, 0.5, 1.0], [0.0, 0.0, 0.0])
@@ -35,7 +42,7 @@ def campaign():
     return z0, zf, sol, np.flatnonzero(gap > GAP_TOL)
 
 
-def test_the_paper_example_is_certified_global():
+def test_the_paper_example_gap_narrows_to_a_few_millionths():
     dual = cf.plan(*PAPER, method="min_energy", total_duration=4.0)
     split = cf.plan(*PAPER, method="min_energy", total_duration=4.0, bound_method="split")
     # the same plan; only the bound differs
@@ -44,7 +51,9 @@ def test_the_paper_example_is_certified_global():
     assert dual.meta["gap"] > 0.06 and not dual.meta["certified"]  # the duality gap: 6.8 %
     assert split.meta["bound_method"] == "split" and "bound_method" not in dual.meta
     assert split.meta["lower_bound"] <= split.meta["energy"]
-    assert split.meta["gap"] < GAP_TOL and split.meta["certified"]
+    # measured 2.1e-6: no polynomial plan of this degree costs 3.868940 or less
+    assert 0.0 < split.meta["gap"] < 1e-5 and not split.meta["certified"]
+    assert split.meta["lower_bound"] > 3.86893
 
 
 def test_bounds_are_ordered_and_tighter(campaign):
@@ -57,9 +66,9 @@ def test_bounds_are_ordered_and_tighter(campaign):
     dual_gap = (objective - sol.lower_bound[gaps]) / objective
     split_gap = (objective - np.maximum(tight, sol.lower_bound[gaps])) / objective
     assert np.all(split_gap <= dual_gap)
-    # measured: median 0, largest 0.7 % here, against a median dual gap of 14 %
-    assert np.median(split_gap) < 1e-6 < 0.05 < np.median(dual_gap)
-    assert np.max(split_gap) < 0.02
+    # measured: median 2e-6, largest 8e-5 here, against a median dual gap of 14 %
+    assert np.median(split_gap) < 1e-5 and 0.05 < np.median(dual_gap)
+    assert np.max(split_gap) < 1e-3
 
 
 def _feasible_points(Q, f, kappa, rng, scale, count):
@@ -87,9 +96,9 @@ def test_every_piece_bound_is_below_the_feasible_points_of_its_piece(campaign, w
     n = Q.shape[1]
     e = np.linalg.eigh(np.eye(n) + np.tensordot(sol.lam[i], Q, axes=1))[1][:, 0]
     edges = np.linspace(-1.0, 1.0, 9)
-    bounds = _piece_bounds(
-        Q, (f / radius)[None], (kappa / radius**2)[None], e[None], edges[None, :-1],
-        edges[None, 1:],
+    bounds = _cell_bounds(
+        Q, (f / radius)[None], (kappa / radius**2)[None], e[None, None],
+        edges[None, :-1, None], edges[None, 1:, None],
     )[0]  # fmt: skip
     points = _feasible_points(Q, f, kappa, np.random.default_rng(which), radius, 4000)
     inside = points[np.linalg.norm(points, axis=1) <= radius] / radius
@@ -123,6 +132,52 @@ def test_every_piece_bound_is_below_the_feasible_points_of_its_piece(campaign, w
     assert len(slack) >= 6
     assert min(slack) >= -1e-9
     assert min(slack) <= 1e-6  # the bound is attained on some piece: the test is sharp
+
+
+@pytest.mark.parametrize("spec", [FIRST_PASS, SECOND_PASS], ids=["1-D", "2-D"])
+def test_refined_cells_tile_the_square(campaign, spec):
+    # Every point of [-1, 1]**C (units of R) lies in exactly one final cell: no part of the
+    # range of t escapes the bound.
+    _, _, sol, gaps = campaign
+    r = sol.reduced
+    i = gaps[:3]
+    n = r.Q.shape[1]
+    radius = np.linalg.norm(sol.y[i], axis=1)
+    V = np.linalg.eigh(np.eye(n) + np.tensordot(sol.lam[i], r.Q, axes=1))[1]
+    e = V[:, :, : spec.cuts].transpose(0, 2, 1)
+    fn = r.f[i] / radius[:, None, None]
+    kn = r.kappa[i] / radius[:, None] ** 2
+    lo, hi, bound = _pass(r.Q, fn, kn, e, spec)
+    assert bound.shape == lo.shape[:2]
+    cells = spec.grid**spec.cuts + spec.rounds * spec.worst * (spec.parts**spec.cuts - 1)
+    assert lo.shape == (3, cells, spec.cuts)
+    assert np.all(hi > lo)
+    # the volumes add up to the square's and random points are covered once
+    assert np.allclose(np.prod(hi - lo, axis=2).sum(axis=1), 2.0**spec.cuts, rtol=0, atol=1e-12)
+    pts = np.random.default_rng(0).uniform(-1, 1, (2000, spec.cuts))
+    inside = np.all((pts[None, :, None] >= lo[:, None]) & (pts[None, :, None] < hi[:, None]), -1)
+    assert np.all(inside.sum(axis=2) == 1)
+
+
+def test_the_bound_stays_below_the_optimum_from_a_worse_point(campaign):
+    # Given a worse feasible point (a larger ball, the same multipliers), the bound must stay
+    # at or below the energy of the better plan, which lies inside the ball.
+    _, _, sol, gaps = campaign
+    r = sol.reduced
+    checked = 0
+    for i in gaps[:4]:
+        Q, f, kappa = r.Q, r.f[i], r.kappa[i]
+        rng = np.random.default_rng(int(i))
+        best = np.linalg.norm(sol.y[i])
+        points = _feasible_points(Q, f, kappa, rng, 2.0 * best, 3000)
+        norm = np.linalg.norm(points, axis=1)
+        worse = points[(norm > 1.1 * best) & (norm < 1.6 * best)][:3]
+        for y in worse:
+            bound = split_bound(Q, f[None], kappa[None], r.offset[i : i + 1], y[None],
+                                sol.lam[i][None])[0]  # fmt: skip
+            assert bound <= sol.objective[i] * (1.0 + 1e-9)
+            checked += 1
+    assert checked >= 6
 
 
 def test_batch_bounds_equal_the_scalar_ones(campaign):

@@ -1,4 +1,4 @@
-"""Private: a tighter lower bound for chains of length 3, by splitting one direction's range.
+"""Private: a tighter lower bound for chains of length 3, by splitting the range of directions.
 
 Where the chosen KKT point ``(y*, lam*)`` has ``H(lam*)`` indefinite the Lagrangian dual
 (:mod:`._min_energy_bound`) leaves a gap: the Lagrangian is concave along the eigenvector
@@ -14,10 +14,16 @@ is at most the energy of every feasible point of the piece, and its minimum over
 ``e``: the smaller the piece, the tighter the bound). The bound of the problem is the least
 piece bound (or the plan's own energy, if every piece bounds above it).
 
+Two passes. The first splits along ``e`` alone: 16 equal pieces, then rounds that split
+the pieces of least bound further. Where a gap remains, the problem restricted to a piece
+is itself nonconvex in another direction; the second pass splits the square of ``t`` along
+the eigenvectors of the two least eigenvalues into cells (one cut per direction), refined
+the same way, and the larger of the two bounds is kept.
+
 The piece duals are maximised as the semidefinite programme ``max s`` subject to
 ``M(z) = [[H, g], [g^T, c - s]] >= 0`` (``z = (lam, mu, nu, s)``; ``H``, ``g``, ``c`` affine
 in ``z``; ``M >= 0`` is ``s <= d``) by a barrier method: damped Newton steps on
-``-s / tau - log det M - log mu - log nu - log(s_max - s) - log(Z**2 - |lam, mu, nu|**2)``
+``-s / tau - log det M - sum log mu - log nu - log(s_max - s) - log(Z**2 - |lam, mu, nu|**2)``
 (a self-concordant function, so damped steps keep every iterate strictly feasible) for a
 fixed schedule of ``tau`` and step counts, every piece of every problem at once (the same
 arithmetic for a problem alone and in a batch). The caps ``s_max`` and ``Z`` keep pieces
@@ -29,19 +35,35 @@ the iteration got; the schedule only decides how tight it is.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from .._validation import FloatArray
 
-__all__ = ["SPLIT_PIECES", "split_bound"]
+__all__ = ["FIRST_PASS", "SECOND_PASS", "SplitPass", "split_bound"]
 
-#: Equal pieces of the range of ``t = e . y`` in the first round.
-SPLIT_PIECES = 16
-#: Refinement rounds; each splits the ``REFINE_WORST`` pieces of least bound in
-#: ``REFINE_SPLIT``.
-REFINE_ROUNDS = 3
-REFINE_WORST = 4
-REFINE_SPLIT = 4
+
+class SplitPass(NamedTuple):
+    """One pass: ``grid`` equal parts of ``[-1, 1]`` (units of ``R``) along each of ``cuts``
+    directions, then ``rounds`` that split the ``worst`` cells of least bound in ``parts``
+    along each direction."""
+
+    cuts: int
+    grid: int
+    rounds: int
+    worst: int
+    parts: int
+
+
+#: Along the least-curvature direction: 16 pieces, refined to 1/1024 of the range near the
+#: pieces of least bound (64 piece duals).
+FIRST_PASS = SplitPass(cuts=1, grid=16, rounds=3, worst=4, parts=4)
+#: Along the two directions of least curvature, for the problems the first pass leaves with
+#: a gap: 8 x 8 cells, refined to 1/256 (84 cell duals).
+SECOND_PASS = SplitPass(cuts=2, grid=8, rounds=5, worst=4, parts=2)
+#: Relative gap above which the second pass runs (the first leaves most problems near 1e-6).
+SECOND_PASS_GAP = 1e-5
 
 #: Barrier weights ``tau`` (in units of ``R**2``) and the Newton steps taken at each.
 _SCHEDULE = ((1.0, 8), (1e-2, 6), (1e-4, 6), (1e-6, 5), (1e-8, 5))
@@ -49,7 +71,7 @@ _SCHEDULE = ((1.0, 8), (1e-2, 6), (1e-4, 6), (1e-6, 5), (1e-8, 5))
 _S_MAX = 1.0 + 1e-6
 #: Radius of the ball that holds the multipliers ``(lam, mu, nu)``.
 _Z_RADIUS = 1e5
-#: Problems per chunk (each row holds ``(k + 3) (n + 1)**2`` numbers per piece).
+#: Problems per chunk.
 _CHUNK = 32
 
 
@@ -61,8 +83,7 @@ def split_bound(
     y: FloatArray,
     lam: FloatArray,
     *,
-    pieces: int = SPLIT_PIECES,
-    rounds: int = REFINE_ROUNDS,
+    passes: tuple[SplitPass, ...] = (FIRST_PASS, SECOND_PASS),
 ) -> FloatArray:
     """Lower bound on ``|y|**2 + offset`` over the feasible set, per problem (module docstring).
 
@@ -74,79 +95,78 @@ def split_bound(
         The problems' linear and constant terms.
     y, lam : ndarray, shape (N, n) and (N, k)
         The chosen feasible point of each problem and its KKT multipliers.
-    pieces : int
-        Equal pieces of the range of ``t`` in the first round.
-    rounds : int
-        Refinements: each splits the ``REFINE_WORST`` pieces of least bound into
-        ``REFINE_SPLIT`` equal parts.
+    passes : tuple of SplitPass
+        Each pass after the first runs on the problems whose relative gap is still above
+        ``SECOND_PASS_GAP``; the largest bound is kept.
 
     Returns
     -------
     ndarray, shape (N,)
-        At most ``|y|**2 + offset``; ``-inf`` where a piece gave no finite bound.
+        At most ``|y|**2 + offset``.
     """
-    N = y.shape[0]
-    out = np.empty(N)
-    for lo in range(0, N, _CHUNK):
-        j = slice(lo, lo + _CHUNK)
-        out[j] = _chunk(Q, f[j], kappa[j], offset[j], y[j], lam[j], pieces, rounds)
-    return out
-
-
-def _chunk(
-    Q: FloatArray,
-    f: FloatArray,
-    kappa: FloatArray,
-    offset: FloatArray,
-    y: FloatArray,
-    lam: FloatArray,
-    pieces: int,
-    rounds: int,
-) -> FloatArray:
-    n = Q.shape[1]
-    N = y.shape[0]
+    n = y.shape[1]
     yy = np.square(y).sum(axis=1)
-    r2 = yy * (1.0 + 1e-12)  # R**2, rounded up
     objective = yy + offset
+    r2 = yy * (1.0 + 1e-12)  # R**2, rounded up
     safe = np.where(r2 > 0.0, r2, 1.0)
     # In units of R: y = R yh, so |yh| <= 1, and the constraints divided by R**2.
     fn = f / np.sqrt(safe)[:, None, None]
     kn = kappa / safe[:, None]
-    # the direction of least curvature of the Lagrangian at the chosen point, signed so
+    # The directions of least curvature of the Lagrangian at the chosen point, signed so
     # that e . y >= 0: eigenvectors come with either sign, and rounding must not mirror the
-    # pieces (a problem alone and in a batch refine the same ones)
-    e = np.linalg.eigh(np.eye(n) + np.tensordot(lam, Q, axes=1))[1][:, :, 0]  # (N, n)
-    e *= np.where(np.einsum("pa,pa->p", e, y) < 0.0, -1.0, 1.0)[:, None]
-    edges = np.linspace(-1.0, 1.0, pieces + 1)
-    lo_t = np.tile(edges[:-1], (N, 1))
-    hi_t = np.tile(edges[1:], (N, 1))
-    bound = _piece_bounds(Q, fn, kn, e, lo_t, hi_t)
-    parts = np.arange(REFINE_SPLIT) / REFINE_SPLIT
-    for _ in range(rounds):
-        # the pieces of least bound, compared to 1e-7 (of R**2) only: bounds that differ by
-        # rounding (a problem alone or in a batch) refine the same pieces
-        worst = np.argsort(np.round(bound, 7), axis=1, kind="stable")[:, :REFINE_WORST]
-        a = np.take_along_axis(lo_t, worst, axis=1)
-        w = (np.take_along_axis(hi_t, worst, axis=1) - a) / REFINE_SPLIT
-        sub_lo = (a[:, :, None] + w[:, :, None] * parts).reshape(N, -1)
-        sub_hi = (a[:, :, None] + w[:, :, None] * (parts + 1.0)).reshape(N, -1)
-        # a part's bound is at least its piece's (where its own iteration failed, say)
-        parent = np.repeat(np.take_along_axis(bound, worst, axis=1), REFINE_SPLIT, axis=1)
-        sub = np.maximum(_piece_bounds(Q, fn, kn, e, sub_lo, sub_hi), parent)
+    # pieces (a problem alone and in a batch refine the same ones).
+    cuts = max(p.cuts for p in passes)
+    V = np.linalg.eigh(np.eye(n) + np.tensordot(lam, Q, axes=1))[1][:, :, :cuts]
+    e = V.transpose(0, 2, 1) * np.where(np.einsum("pnc,pn->pc", V, y) < 0.0, -1.0, 1.0)[..., None]
+    out = objective.copy()
+    todo = np.flatnonzero(r2 > 0.0)
+    for i, spec in enumerate(passes):
+        if i:
+            todo = todo[out[todo] - objective[todo] < -SECOND_PASS_GAP * objective[todo]]
+        for lo in range(0, todo.size, _CHUNK):
+            j = todo[lo : lo + _CHUNK]
+            least = _pass(Q, fn[j], kn[j], e[j, : spec.cuts], spec)[2].min(axis=1)
+            bound = np.minimum(least * r2[j] + offset[j], objective[j])
+            out[j] = bound if not i else np.maximum(out[j], bound)
+    return out
+
+
+def _pass(
+    Q: FloatArray, fn: FloatArray, kn: FloatArray, e: FloatArray, spec: SplitPass
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """One pass for N problems with directions ``e`` (N, C, n): the final cells ``lo_t``,
+    ``hi_t`` (N, P, C), which tile ``[-1, 1]**C``, and their bounds (N, P) (units of
+    ``R**2``, without the offset)."""
+    N, C, _ = e.shape
+    edges = np.linspace(-1.0, 1.0, spec.grid + 1)
+    index = np.stack(np.meshgrid(*[np.arange(spec.grid)] * C, indexing="ij"), -1).reshape(-1, C)
+    lo_t = np.broadcast_to(edges[index], (N, *index.shape)).copy()  # (N, cells, C)
+    hi_t = np.broadcast_to(edges[index + 1], (N, *index.shape)).copy()
+    bound = _cell_bounds(Q, fn, kn, e, lo_t, hi_t)
+    # every way to pick one of ``parts`` along each direction
+    sub = np.stack(np.meshgrid(*[np.arange(spec.parts)] * C, indexing="ij"), -1).reshape(-1, C)
+    n_sub = sub.shape[0]
+    for _ in range(spec.rounds):
+        # the cells of least bound, compared to 1e-7 (of R**2) only: bounds that differ by
+        # rounding (a problem alone or in a batch) refine the same cells
+        worst = np.argsort(np.round(bound, 7), axis=1, kind="stable")[:, : spec.worst]
+        a = np.take_along_axis(lo_t, worst[:, :, None], axis=1)  # (N, W, C)
+        w = (np.take_along_axis(hi_t, worst[:, :, None], axis=1) - a) / spec.parts
+        sub_lo = (a[:, :, None] + w[:, :, None] * sub).reshape(N, -1, C)
+        sub_hi = (a[:, :, None] + w[:, :, None] * (sub + 1.0)).reshape(N, -1, C)
+        # a part's bound is at least its cell's (where its own iteration failed, say)
+        parent = np.repeat(np.take_along_axis(bound, worst, axis=1), n_sub, axis=1)
+        sub_bound = np.maximum(_cell_bounds(Q, fn, kn, e, sub_lo, sub_hi), parent)
         keep = np.ones(bound.shape, dtype=bool)
         np.put_along_axis(keep, worst, False, axis=1)
-        kept = keep.sum(axis=1)[0]
-        lo_t = np.concatenate([lo_t[keep].reshape(N, kept), sub_lo], axis=1)
-        hi_t = np.concatenate([hi_t[keep].reshape(N, kept), sub_hi], axis=1)
-        bound = np.concatenate([bound[keep].reshape(N, kept), sub], axis=1)
-    least = bound.min(axis=1)
-    # back to energy units; pieces that bound above the plan's own energy prune nothing
-    return np.asarray(
-        np.where(r2 > 0.0, np.minimum(least * r2 + offset, objective), objective), dtype=np.float64
-    )
+        kept = bound.shape[1] - spec.worst
+        lo_t = np.concatenate([lo_t[keep].reshape(N, kept, C), sub_lo], axis=1)
+        hi_t = np.concatenate([hi_t[keep].reshape(N, kept, C), sub_hi], axis=1)
+        bound = np.concatenate([bound[keep].reshape(N, kept), sub_bound], axis=1)
+    return lo_t, hi_t, bound
 
 
-def _piece_bounds(
+def _cell_bounds(
     Q: FloatArray,
     fn: FloatArray,
     kn: FloatArray,
@@ -154,61 +174,65 @@ def _piece_bounds(
     lo_t: FloatArray,
     hi_t: FloatArray,
 ) -> FloatArray:
-    """Bounds (units of ``R**2``, without the offset) of the pieces ``[lo_t, hi_t]`` (N, P)
-    of ``t = e . yh`` of every problem; ``-inf`` where the final ``H`` is not definite.
+    """Bounds (units of ``R**2``, without the offset) of the cells ``lo_t <= e . yh <= hi_t``
+    (N, P, C) of every problem: (N, P); ``-inf`` where the final ``H`` is not definite.
 
-    The iteration starts at ``lam = 0``, ``mu = nu = 1`` (``H = 2 I + mu e e^T / h**2``)."""
+    The iteration starts at ``lam = 0``, every ``mu = 1`` and ``nu = 1``."""
     k = Q.shape[0]
-    N, P = lo_t.shape
-    Ms = _piece_matrices(Q, fn, kn, e, lo_t.ravel(), hi_t.ravel())
-    z = np.zeros((N * P, k + 3))
-    z[:, k] = z[:, k + 1] = 1.0
-    z[:, k + 2] = _dual_values(Ms, z)[0] - 1.0
+    N, P, C = lo_t.shape
+    Ms = _cell_matrices(Q, fn, kn, e, lo_t.reshape(N * P, C), hi_t.reshape(N * P, C))
+    z = np.zeros((N * P, k + C + 2))
+    z[:, k : k + C + 1] = 1.0
+    z[:, -1] = _dual_values(Ms, z)[0] - 1.0
     with np.errstate(all="ignore"):
-        _barrier(Ms, z, k)
+        _barrier(Ms, z, k, C)
         bound, ok = _dual_values(Ms, z)
     return np.where(ok, bound, -np.inf).reshape(N, P)
 
 
-def _piece_matrices(
+def _cell_matrices(
     Q: FloatArray, fn: FloatArray, kn: FloatArray, e: FloatArray, lo_t: FloatArray, hi_t: FloatArray
 ) -> FloatArray:
-    """``M_0`` and the ``M_i`` of ``M(z) = M_0 + sum z_i M_i`` for every piece (rows of
-    ``lo_t``, ``hi_t``, shape (N P,), problem-major): shape (N P, k + 4, n + 1, n + 1)."""
+    """``M_0`` and the ``M_i`` of ``M(z) = M_0 + sum z_i M_i`` for every cell (rows of
+    ``lo_t``, ``hi_t``, shape (N P, C), problem-major): shape (N P, k + C + 3, n + 1, n + 1),
+    in the order ``|yh|**2``, the constraints, the cuts, the ball, ``s``."""
     k, n, _ = Q.shape
-    rows = lo_t.size
+    rows, C = lo_t.shape
     pid = np.repeat(np.arange(fn.shape[0]), rows // fn.shape[0])
-    Ms = np.zeros((rows, k + 4, n + 1, n + 1))
-    Ms[:, 0, :n, :n] = np.eye(n)  # |yh|**2
-    con = Ms[:, 1 : k + 1]  # lam_i: the constraints
+    Ms = np.zeros((rows, k + C + 3, n + 1, n + 1))
+    Ms[:, 0, :n, :n] = np.eye(n)
+    con = Ms[:, 1 : k + 1]
     con[:, :, :n, :n] = Q
     con[:, :, :n, n] = con[:, :, n, :n] = fn[pid]
     con[:, :, n, n] = kn[pid]
-    # mu: the cut (t - l)(t - u) / h**2 (h the half-width), in [-1, 0] on the piece, so that
-    # its multiplier keeps the scale of the others however narrow the piece
-    inv_h2 = 4.0 / np.square(hi_t - lo_t)
-    er = e[pid]
-    cut = Ms[:, k + 1]
-    cut[:, :n, :n] = (er * inv_h2[:, None])[:, :, None] * er[:, None, :]
-    cut[:, :n, n] = cut[:, n, :n] = (-0.5 * (lo_t + hi_t) * inv_h2)[:, None] * er
-    cut[:, n, n] = lo_t * hi_t * inv_h2
-    ball = Ms[:, k + 2]  # nu: |yh|**2 - 1
+    for c in range(C):
+        # the cut (t - l)(t - u) / h**2 (h the half-width), in [-1, 0] on the cell, so that
+        # its multiplier keeps the scale of the others however narrow the cell
+        lo, hi = lo_t[:, c], hi_t[:, c]
+        inv_h2 = 4.0 / np.square(hi - lo)
+        er = e[pid, c]
+        cut = Ms[:, k + 1 + c]
+        cut[:, :n, :n] = (er * inv_h2[:, None])[:, :, None] * er[:, None, :]
+        cut[:, :n, n] = cut[:, n, :n] = (-0.5 * (lo + hi) * inv_h2)[:, None] * er
+        cut[:, n, n] = lo * hi * inv_h2
+    ball = Ms[:, k + C + 1]  # |yh|**2 - 1
     ball[:, :n, :n] = np.eye(n)
     ball[:, n, n] = -1.0
-    Ms[:, k + 3, n, n] = -1.0  # s
+    Ms[:, k + C + 2, n, n] = -1.0  # s
     return Ms
 
 
-def _barrier(Ms: FloatArray, z: FloatArray, k: int) -> None:
+def _barrier(Ms: FloatArray, z: FloatArray, k: int, C: int) -> None:
     """Damped Newton steps on the barrier function of the module docstring, in place on the
-    multipliers ``z = (lam, mu, nu, s)`` (rows, k + 3), for every ``tau`` of the schedule."""
+    multipliers ``z = (lam, mu, nu, s)`` (rows, k + C + 2), for every ``tau`` of the
+    schedule."""
     rows, nz = z.shape
     m1 = Ms.shape[-1]
     base = Ms[:, 0].reshape(rows, m1 * m1)
     parts = Ms[:, 1:]
     flat = parts.reshape(rows, nz, m1 * m1)
-    mult = slice(0, k + 2)  # (lam, mu, nu)
-    eye = np.eye(k + 2)
+    mult = slice(0, k + C + 1)  # (lam, mu, nu)
+    eye = np.eye(k + C + 1)
     for tau, steps in _SCHEDULE:
         for _ in range(steps):
             M = (base + (z[:, None, :] @ flat)[:, 0]).reshape(rows, m1, m1)
@@ -216,18 +240,17 @@ def _barrier(Ms: FloatArray, z: FloatArray, k: int) -> None:
             grad = -np.trace(X, axis1=2, axis2=3)  # of -log det M
             XT = X.transpose(0, 1, 3, 2).reshape(rows, nz, -1)
             hess = X.reshape(rows, nz, -1) @ XT.transpose(0, 2, 1)
-            for i in (k, k + 1):  # - log mu - log nu
+            for i in range(k, k + C + 1):  # - log mu - log nu
                 grad[:, i] -= 1.0 / z[:, i]
                 hess[:, i, i] += 1.0 / np.square(z[:, i])
-            cap = _S_MAX - z[:, k + 2]  # - log(s_max - s) - s / tau
-            grad[:, k + 2] += 1.0 / cap - 1.0 / tau
-            hess[:, k + 2, k + 2] += 1.0 / np.square(cap)
+            cap = _S_MAX - z[:, -1]  # - log(s_max - s) - s / tau
+            grad[:, -1] += 1.0 / cap - 1.0 / tau
+            hess[:, -1, -1] += 1.0 / np.square(cap)
             th = z[:, mult]  # - log(Z**2 - |th|**2)
             room = (_Z_RADIUS**2 - np.square(th).sum(axis=1))[:, None]
             grad[:, mult] += 2.0 * th / room
-            hess[:, mult, mult] += (
-                2.0 * eye + 4.0 * th[:, :, None] * th[:, None, :] / room[:, :, None]
-            ) / room[:, :, None]
+            outer = th[:, :, None] * th[:, None, :]
+            hess[:, mult, mult] += (2.0 * eye + 4.0 * outer / room[:, :, None]) / room[:, :, None]
             step = -np.linalg.solve(hess, grad[:, :, None])[:, :, 0]
             dec = np.sqrt(np.maximum(-np.einsum("ri,ri->r", grad, step), 0.0))
             z += np.where(dec > 0.25, 1.0 / (1.0 + dec), 1.0)[:, None] * step

@@ -390,8 +390,8 @@ def min_energy(
         How ``meta["lower_bound"]`` is computed: the Lagrangian dual bound, or (chains of
         length 3) the dual tightened by splitting the range of the Lagrangian's direction of
         negative curvature into pieces (:mod:`._min_energy_split`; about 20 ms more per
-        problem with a duality gap, and most such problems are then certified). The plan is
-        the same.
+        problem with a duality gap, which it narrows to a few millionths on most problems of
+        order 2). The plan is the same.
 
     Returns
     -------
