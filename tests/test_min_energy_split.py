@@ -224,3 +224,19 @@ def test_split_is_refused_on_longer_chains():
     car = cf.ChainedForm(order=1, length=4)
     with pytest.raises(ValueError, match=r"bound_method='split'.*length 3"):
         cf.plan([0, 0, 0, 0], [1, 0, 0, 0.5], model=car, method="min_energy", bound_method="split")
+
+
+def test_the_command_line_reports_the_bound(capsys: pytest.CaptureFixture[str]) -> None:
+    from cli_runner import run
+
+    base = ("plan", "--method", "min_energy", "--start", "3,0.5,1", "--goal", "0,0,0")
+    code, out, _ = run(capsys, *base)
+    assert code == 0 and "lower bound 3.605" in out and "(dual)" in out and "not certified" in out
+    code, out, _ = run(capsys, *base, "--option", "bound_method=split")
+    assert code == 0 and "lower bound 3.86893" in out and "(split)" in out
+    code, out, err = run(capsys, *base, "--option", "bound_method=tight")
+    assert code == 2 and not out and len(err.strip().splitlines()) == 1 and "bound_method" in err
+    code, out, _ = run(
+        capsys, "plan", "--method", "min_energy", "--start", "1,0,0", "--goal", "0,0,0"
+    )
+    assert code == 0 and "certified global minimum" in out

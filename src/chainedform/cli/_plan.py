@@ -215,6 +215,12 @@ def run(args: argparse.Namespace) -> int:
         given = [(k, meta.get(k)) for k in ("sequence", "objective", "profile")]
         parts = [f"{k} {v}" for k, v in given if v is not None]
         print(", ".join([*parts, f"levels of xi2 {levels}"]))
+    if isinstance(meta.get("lower_bound"), float) and isinstance(meta.get("gap"), float):
+        verdict = "certified global minimum" if meta.get("certified") else "not certified"
+        print(
+            f"lower bound {meta['lower_bound']:.10g} ({meta.get('bound_method', 'dual')}), "
+            f"relative gap {meta['gap']:.3g}: {verdict}"
+        )
     scale = float(max(np.max(np.abs(plan.start)), np.max(np.abs(goal))))
     tol = TOLERANCE * scale
     print(f"end error (closed form) {err:.3e} (tolerance {TOLERANCE:g} x scale {scale:.6g})")
