@@ -60,7 +60,7 @@ class SplitPass(NamedTuple):
 #: pieces of least bound (64 piece duals).
 FIRST_PASS = SplitPass(cuts=1, grid=16, rounds=3, worst=4, parts=4)
 #: Along the two directions of least curvature, for the problems the first pass leaves with
-#: a gap: 8 x 8 cells, refined to 1/256 (84 cell duals).
+#: a gap: 8 x 8 cells, refined to 1/256 of the range along each (144 cell duals).
 SECOND_PASS = SplitPass(cuts=2, grid=8, rounds=5, worst=4, parts=2)
 #: Relative gap above which the second pass runs (the first leaves most problems near 1e-6).
 SECOND_PASS_GAP = 1e-5
