@@ -3,7 +3,8 @@
 The optimal coefficients (scaled Legendre coefficients of both inputs over ``[0, T]``)
 become the local power series of equal :class:`~chainedform.PolynomialSegment` pieces
 (:func:`piece_coefficients`), whose exact flow must land on the goal (:func:`check_end`);
-:func:`length3_columns` and :func:`empty_meta` give the plans' metadata.
+:func:`length3_columns` and :func:`empty_meta` give the plans' metadata, and
+:func:`batch_plan_of` assembles the plans of a batch in their bases.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from .._validation import FloatArray
 from ..errors import SolverError
 from ..model import ChainedForm
 from ..plans import Plan
-from ..polynomial_batch import row_plan
+from ..polynomial_batch import PolynomialBatchPlan, row_plan
 from ..problem import Problem
 from ._legendre import piece_maps
 from ._min_energy_bound import GAP_TOL, relative_gap
@@ -27,6 +28,7 @@ from ._verify import GOAL_RTOL, end_error
 __all__ = [
     "END_RTOL",
     "SHORT_CHAIN_PIECES",
+    "batch_plan_of",
     "check_end",
     "checked",
     "empty_meta",
@@ -45,8 +47,9 @@ __all__ = [
 END_RTOL = 1e-9
 
 
-def empty_meta(goal: FloatArray, T: float, K: int) -> dict[str, Any]:
-    return {
+def empty_meta(goal: FloatArray, T: float, K: int, split: bool = False) -> dict[str, Any]:
+    """The metadata of the empty plan of a problem whose start is its goal."""
+    out: dict[str, Any] = {
         "method": "min_energy",
         "goal": goal.tolist(),
         "total_duration": T,
@@ -56,6 +59,9 @@ def empty_meta(goal: FloatArray, T: float, K: int) -> dict[str, Any]:
         "gap": 0.0,
         "certified": True,
     }
+    if split:
+        out["bound_method"] = "split"
+    return out
 
 
 #: Pieces of the plan on chains of length 3 of orders 1 and 2: the same polynomial on two
@@ -155,3 +161,67 @@ def checked(planned: tuple[Plan, float]) -> Plan:
             f"({excess:.3g} over); try a smaller n_coefficients"
         )
     return plan
+
+
+def batch_plan_of(
+    problem: Problem,
+    sol: Length3Solution,
+    grown: list[tuple[int, np.ndarray, Length3Solution]],
+    active: list[np.ndarray],
+    run: np.ndarray,
+    K: int,
+    T: float,
+    split: bool,
+) -> tuple[PolynomialBatchPlan, FloatArray, FloatArray]:
+    """The batch plan of problems ``run`` of ``problem`` (the others empty) in their bases:
+    the default one, or rung ``r`` of ``grown`` where ``active[r]`` says so (``split``: the
+    bounds are split bounds); with its coefficients ``(a, b)`` (N, K_top)."""
+    model = problem.model
+    k = model.order
+    z0, zf = np.asarray(problem.start), np.asarray(problem.goal)
+    N = z0.shape[0]
+    empty = np.all(z0 == zf, axis=1)
+    cols_run = length3_columns(sol, T, k)
+    a_run, b_run = sol.reduced.coefficients(sol.y)
+    meta: dict[str, Any] = {"method": "min_energy", "total_duration": T, "n_coefficients": K}
+    if split:
+        meta["bound_method"] = "split"
+    K_top = max([K] + [K_g for (K_g, _, _), on in zip(grown, active, strict=True) if on.any()])
+    a_run = np.pad(a_run, ((0, 0), (0, K_top - K)))
+    b_run = np.pad(b_run, ((0, 0), (0, K_top - K)))
+    if K_top > K:
+        # Per problem: the basis used, and the Legendre coefficients in it.
+        n_coef = np.full(run.size, K)
+        for key in ("legendre_u1", "legendre_u2"):
+            cols_run[key] = legendre_rows(cols_run[key])
+        for (K_g, index, sol_g), on in zip(grown, active, strict=True):
+            if not on.any():
+                continue
+            rows = index[on]
+            n_coef[rows] = K_g
+            for key, value in length3_columns(sol_g, T, k).items():
+                value = value[on]
+                cols_run[key][rows] = legendre_rows(value) if key.startswith("legendre") else value
+            a_g, b_g = sol_g.reduced.coefficients(sol_g.y)
+            a_run[rows, :K_g], b_run[rows, :K_g] = a_g[on], b_g[on]
+            a_run[rows, K_g:], b_run[rows, K_g:] = 0.0, 0.0
+        cols_run["n_coefficients"] = n_coef
+        del meta["n_coefficients"]
+    cols: dict[str, np.ndarray] = {}
+    for key, value in cols_run.items():
+        full = np.zeros((N, *value.shape[1:]), dtype=value.dtype)
+        full[run] = value
+        cols[key] = full
+    cols["goal"] = zf
+    a = np.zeros((N, K_top))
+    b = np.zeros((N, K_top))
+    a[run], b[run] = a_run, b_run
+    P = n_pieces(model)
+    u1, u2 = piece_coefficients(a, b, T, K_top, P, k)
+    blank = empty_meta(zf[0], T, K, split)
+    del blank["goal"]
+    batch = PolynomialBatchPlan(
+        z0, T, u1, u2, model=model, meta=meta, problem_meta=cols, empty=empty,
+        empty_meta=blank,
+    )  # fmt: skip
+    return batch, a, b

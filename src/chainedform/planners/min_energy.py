@@ -63,15 +63,12 @@ from ..problem import Problem
 from ._capabilities import Capabilities, ModelSet
 from ._legendre import end_condition_maps
 from ._min_energy_assembly import (
+    batch_plan_of,
     check_end,
     checked,
     empty_meta,
     lands,
-    legendre_rows,
     length3_coefficients,
-    length3_columns,
-    n_pieces,
-    piece_coefficients,
     row_plan_of,
 )
 from ._min_energy_basis import (
@@ -82,7 +79,7 @@ from ._min_energy_basis import (
     refinements,
 )
 from ._min_energy_bound import GAP_TOL
-from ._min_energy_length3 import Length3Solution, solve_length3, with_bound
+from ._min_energy_length3 import solve_length3, with_bound
 from ._min_energy_long import solve_long_chain
 from ._registry import plan as _plan
 from ._registry import register_planner
@@ -169,9 +166,7 @@ def _solve(
         return _solve_batch(problem, K, T, adaptive, split)
     z0, zf = problem.start, problem.goal
     if problem.is_trivial:
-        meta0 = empty_meta(zf, T, K)
-        if split:
-            meta0["bound_method"] = "split"
+        meta0 = empty_meta(zf, T, K, split)
         return Plan._trusted(np.array(z0, dtype=np.float64), (), meta0, model)
     rho = problem.scale
     if not 1.0 / SCALE_RANGE <= rho <= SCALE_RANGE:
@@ -274,7 +269,7 @@ def _solve_batch(
             rows = np.flatnonzero((top < 0) & ~bounded)
             sol = with_bound(maps, sol, rows, split=split)
             bounded[rows] = True
-        batch, a, b = _assembled(problem, sol, grown, active, run, K, T, split)
+        batch, a, b = batch_plan_of(problem, sol, grown, active, run, K, T, split)
         excess = check_end(batch.final_state, zf, z0, a, b)
         lands = excess <= 0.0
         if grown:
@@ -293,72 +288,6 @@ def _solve_batch(
             f"(indices {bad[:10].tolist()}); try a smaller n_coefficients"
         )
     return batch
-
-
-def _assembled(
-    problem: Problem,
-    sol: Length3Solution,
-    grown: list[tuple[int, np.ndarray, Length3Solution]],
-    active: list[np.ndarray],
-    run: np.ndarray,
-    K: int,
-    T: float,
-    split: bool,
-) -> tuple[PolynomialBatchPlan, FloatArray, FloatArray]:
-    """The batch plan of problems ``run`` (the others empty) in their bases: the default
-    one, or rung ``r`` of ``grown`` where ``active[r]`` says so; with its coefficients
-    ``(a, b)`` (N, K_top)."""
-    model = problem.model
-    k = model.order
-    z0, zf = np.asarray(problem.start), np.asarray(problem.goal)
-    N = z0.shape[0]
-    empty = np.all(z0 == zf, axis=1)
-    cols_run = length3_columns(sol, T, k)
-    a_run, b_run = sol.reduced.coefficients(sol.y)
-    meta: dict[str, Any] = {"method": "min_energy", "total_duration": T, "n_coefficients": K}
-    if split:
-        meta["bound_method"] = "split"
-    K_top = max([K] + [K_g for (K_g, _, _), on in zip(grown, active, strict=True) if on.any()])
-    a_run = np.pad(a_run, ((0, 0), (0, K_top - K)))
-    b_run = np.pad(b_run, ((0, 0), (0, K_top - K)))
-    if K_top > K:
-        # Per problem: the basis used, and the Legendre coefficients in it.
-        n_coef = np.full(run.size, K)
-        for key in ("legendre_u1", "legendre_u2"):
-            cols_run[key] = legendre_rows(cols_run[key])
-        for (K_g, index, sol_g), on in zip(grown, active, strict=True):
-            if not on.any():
-                continue
-            rows = index[on]
-            n_coef[rows] = K_g
-            for key, value in length3_columns(sol_g, T, k).items():
-                value = value[on]
-                cols_run[key][rows] = legendre_rows(value) if key.startswith("legendre") else value
-            a_g, b_g = sol_g.reduced.coefficients(sol_g.y)
-            a_run[rows, :K_g], b_run[rows, :K_g] = a_g[on], b_g[on]
-            a_run[rows, K_g:], b_run[rows, K_g:] = 0.0, 0.0
-        cols_run["n_coefficients"] = n_coef
-        del meta["n_coefficients"]
-    cols: dict[str, np.ndarray] = {}
-    for key, value in cols_run.items():
-        full = np.zeros((N, *value.shape[1:]), dtype=value.dtype)
-        full[run] = value
-        cols[key] = full
-    cols["goal"] = zf
-    a = np.zeros((N, K_top))
-    b = np.zeros((N, K_top))
-    a[run], b[run] = a_run, b_run
-    P = n_pieces(model)
-    u1, u2 = piece_coefficients(a, b, T, K_top, P, k)
-    blank = empty_meta(zf[0], T, K)
-    del blank["goal"]
-    if split:
-        blank["bound_method"] = "split"
-    batch = PolynomialBatchPlan(
-        z0, T, u1, u2, model=model, meta=meta, problem_meta=cols, empty=empty,
-        empty_meta=blank,
-    )  # fmt: skip
-    return batch, a, b
 
 
 def min_energy(
